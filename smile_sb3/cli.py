@@ -15,6 +15,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from smile_sb3.discovery import SUBGOAL_RULES
+
 __all__ = ["build_parser", "main"]
 
 DEFAULT_ENV = "smile_sb3/FourRoom-v0"
@@ -80,6 +82,13 @@ def _add_develop(sub: Any) -> None:
         default=None,
         help="local interest measure: smile (Eq. 1), entropy, controllability",
     )
+    p.add_argument(
+        "--subgoal-rule",
+        default=None,
+        choices=tuple(SUBGOAL_RULES),
+        help="how subgoals are chosen: smile (Eq. 1-2, the paper; default), betweenness, "
+        "eigenoptions, covering, random, hallways (Four-Room oracle); see smile_sb3.discovery",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--tensorboard", default=None, metavar="DIR", help="TensorBoard folder")
     p.add_argument(
@@ -108,6 +117,7 @@ def _run_develop(args: argparse.Namespace) -> int:
             "acquisition_episodes": args.acquisition_episodes,
             "interest_gamma": args.interest_gamma,
             "local_interest": args.local_interest,
+            "subgoal_rule": args.subgoal_rule,
         }.items()
         if v is not None
     }
@@ -143,16 +153,17 @@ def _run_develop(args: argparse.Namespace) -> int:
     atomic_write_bytes(out / "records.json", json.dumps(records, indent=1).encode())
     print(f"{len(options)} skills, subgoals {options.subgoals}")
     print(f"wrote {path} and {out / 'records.json'}")
-    if grid_layout(env) is not None and agent.records:
-        last = next((r for r in reversed(agent.records) if r.interest), None)
-        first = agent.records[0]
+    scored = [r for r in agent.records if r.interest or r.rule_scores]
+    if grid_layout(env) is not None and scored:
+        first = scored[0]
+        what = "interest" if first.interest else f"{first.subgoal_rule} score"
         png = out / "interest_map.png"
         plot_interest_map(
             env,
-            first.interest if first.interest else last.interest,  # type: ignore[union-attr]
+            first.interest or first.rule_scores,  # type: ignore[arg-type]
             options.subgoals,
             png,
-            title=f"{args.env}: interest (iteration 1) and subgoals",
+            title=f"{args.env}: {what} (iteration {first.iteration}) and subgoals",
         )
         print(f"wrote {png}")
     return 0

@@ -22,7 +22,8 @@ from smile_sb3.callbacks.development import (
     DevelopmentCallbackList,
     DevelopmentProgressBar,
 )
-from smile_sb3.interest import choose_subgoal, get_local_interest, global_interest
+from smile_sb3.discovery import DiscoveryContext, get_subgoal_rule
+from smile_sb3.interest import get_local_interest
 from smile_sb3.model import TransitionModel
 from smile_sb3.options import Option, OptionSet, OptionsFileError, atomic_write_bytes
 from smile_sb3.spaces import StateIndexer
@@ -34,7 +35,7 @@ __all__ = ["IterationRecord", "SMILe", "SkillLearner", "TabularSkillLearner"]
 
 CHECKPOINT_VERSION = 1
 _CUSTOM = "<custom callable>"
-_PHASE = {"babbling": 1, "acquisition": 2}
+_PHASE = {"babbling": 1, "acquisition": 2, "motivating": 3}
 
 
 @dataclass
@@ -73,6 +74,11 @@ class IterationRecord:
     """Number of states in the new option's initiation set."""
     seconds: dict[str, float] = field(default_factory=dict)
     """Wall time per phase (not part of determinism checks)."""
+    subgoal_rule: str = "smile"
+    """The subgoal rule that chose ``subgoal`` (see :mod:`smile_sb3.discovery`)."""
+    rule_scores: list[float | None] | None = None
+    """The rule's score per state for rules other than ``"smile"`` (``None`` where it gives
+    none); the SMILe rule's scores are ``interest``."""
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
@@ -221,6 +227,10 @@ class SMILe:
         babbling_episode_steps: decisions per babbling episode (at most).
         interest_gamma: gamma of Eq. 2, in ``[0, 1)``.
         local_interest: ``"smile"`` (Eq. 1), ``"entropy"``, ``"controllability"``, or a callable.
+        subgoal_rule: how the motivating phase chooses the subgoal: ``"smile"`` (the paper:
+            Eq. 1-2 with ``local_interest``), ``"betweenness"``, ``"eigenoptions"``,
+            ``"covering"``, ``"random"``, ``"hallways"`` (a Four-Room oracle), or a callable
+            ``(DiscoveryContext) -> RuleResult``; see :mod:`smile_sb3.discovery`.
         min_visits: a state is a subgoal candidate if it was left at least this often while
             babbling.
         min_prominence: flatness threshold; below it "no interesting state can be identified"
@@ -268,6 +278,7 @@ class SMILe:
         babbling_episode_steps: int = 1000,
         interest_gamma: float = 0.9,
         local_interest: str | Callable[..., np.ndarray] = "smile",
+        subgoal_rule: str | Callable[..., Any] = "smile",
         min_visits: int = 5,
         min_prominence: float = 0.02,
         max_repeated_babbling: int = 3,
@@ -354,6 +365,7 @@ class SMILe:
                 f"learned Q table), got {type(skill_learner).__name__}"
             )
         get_local_interest(local_interest)  # ValueError on an unknown name
+        get_subgoal_rule(subgoal_rule)  # ValueError on an unknown name
         self.env = env
         if seed is None:
             seed = int(np.random.SeedSequence().generate_state(1)[0])
@@ -362,6 +374,7 @@ class SMILe:
         self.babbling_episode_steps = int(babbling_episode_steps)
         self.interest_gamma = check_gamma(interest_gamma, "interest_gamma")
         self.local_interest = local_interest
+        self.subgoal_rule = subgoal_rule
         self.min_visits = int(min_visits)
         self.min_prominence = float(min_prominence)
         self.max_repeated_babbling = int(max_repeated_babbling)
@@ -412,7 +425,7 @@ class SMILe:
 
     def get_config(self) -> dict[str, Any]:
         cfg = {k: getattr(self, k) for k in self._CONFIG}
-        for key in ("local_interest", "initiation_rule"):
+        for key in ("local_interest", "initiation_rule", "subgoal_rule"):
             val = getattr(self, key)
             cfg[key] = val if isinstance(val, str) else _CUSTOM
         cfg["skill_learner"] = (
@@ -483,41 +496,62 @@ class SMILe:
         return model
 
     def motivate(self, model: TransitionModel, record: IterationRecord | None = None) -> int | None:
-        """The motivating phase: ``rho`` (local measure), ``I`` (Eq. 2), subgoal or ``None``."""
+        """The motivating phase: the subgoal rule on the babbling model; a subgoal or ``None``.
+
+        With the default ``subgoal_rule="smile"``: ``rho`` (local measure), ``I`` (Eq. 2),
+        ``argmax I`` over the candidates or ``None`` when ``I`` is flat.
+        """
         P = model.matrix()
         n = P.shape[0]
-        measure = get_local_interest(self.local_interest)
-        context: dict[str, Any] = {"counts": model.out_counts()}
+        out = model.out_counts()
+        context: dict[str, Any] = {}
         if self.local_interest not in ("smile", "entropy"):  # controllability and custom ones
             context["action_matrices"] = model.action_matrices(self.options.n_actions)
-        out = model.out_counts()
-        seen = (out > 0) | (np.asarray(P.sum(axis=0)).ravel() > 0)
-        idx = np.flatnonzero(seen)
-        Psub = P[idx][:, idx]
-        sub_ctx = dict(context)
-        if "action_matrices" in sub_ctx:
-            sub_ctx["action_matrices"] = [Pa[idx][:, idx] for Pa in sub_ctx["action_matrices"]]
-        sub_ctx["counts"] = out[idx]
-        rho_sub = np.asarray(measure(Psub, **sub_ctx), dtype=np.float64)
-        I_sub = global_interest(Psub, rho_sub, self.interest_gamma)
-        cand = out[idx] >= self.min_visits
-        exclude = []
-        if self.exclude_known_subgoals:
-            pos = {int(s): i for i, s in enumerate(idx)}
-            exclude = [pos[s] for s in self.options.subgoals if s in pos]
-        choice = choose_subgoal(I_sub, cand, self.interest_gamma, self.min_prominence, exclude)
-        subgoal = None if choice.subgoal is None else int(idx[choice.subgoal])
+        rule_name = self.subgoal_rule if isinstance(self.subgoal_rule, str) else _CUSTOM
+        primitive_P = None
+        if rule_name == "eigenoptions" or rule_name == _CUSTOM:
+            mats = model.action_matrices(self.options.n_actions)[: self.options.n_primitive]
+            primitive_P = mats[0]
+            for Pa in mats[1:]:
+                primitive_P = primitive_P + Pa
+        it = len(self.options) if record is None else record.iteration
+        attempt = 0 if record is None else record.repeated_babbling
+        ctx = DiscoveryContext(
+            P=P,
+            counts=out,
+            candidates=out >= self.min_visits,
+            known_subgoals=tuple(self.options.subgoals) if self.exclude_known_subgoals else (),
+            gamma=self.interest_gamma,
+            min_prominence=self.min_prominence,
+            local_interest=self.local_interest,
+            interest_context=context,
+            primitive_P=primitive_P,
+            rng=np.random.default_rng(self._seed(it, "motivating", attempt)),
+            env=self.env,
+        )
+        result = get_subgoal_rule(self.subgoal_rule)(ctx)
+        subgoal = result.subgoal
+        if subgoal is not None and not (0 <= int(subgoal) < n):
+            raise ValueError(
+                f"subgoal_rule {rule_name!r} returned subgoal {subgoal!r}, not a state id in "
+                f"[0, {n})"
+            )
         if record is not None:
-            rho = np.zeros(n)
-            rho[idx] = rho_sub
-            interest = np.full(n, np.nan)
-            interest[idx] = I_sub
-            record.local_interest = rho.tolist()
-            record.interest = [None if np.isnan(v) else float(v) for v in interest]  # type: ignore[misc]
-            record.prominence = choice.prominence
-            record.subgoal = subgoal
-            record.argmax_state = int(idx[int(np.argmax(I_sub))]) if idx.size else None
-        return subgoal
+            record.subgoal_rule = rule_name
+            scores = None if result.scores is None else np.asarray(result.scores, float)
+            if rule_name == "smile":
+                assert scores is not None and result.local_interest is not None
+                record.local_interest = np.asarray(result.local_interest).tolist()
+                record.interest = [None if np.isnan(v) else float(v) for v in scores]  # type: ignore[misc]
+            elif scores is not None:
+                record.rule_scores = [None if np.isnan(v) else float(v) for v in scores]
+            record.prominence = result.choice.prominence
+            record.subgoal = None if subgoal is None else int(subgoal)
+            if scores is not None and np.isfinite(scores).any():
+                record.argmax_state = int(np.nanargmax(np.where(np.isnan(scores), -np.inf, scores)))
+            else:
+                record.argmax_state = record.subgoal
+        return None if subgoal is None else int(subgoal)
 
     def acquire(self, subgoal: int, seed: int, record: IterationRecord | None = None) -> Option:
         """Skill acquisition: learn an option over ``O^{k-1}`` that reaches ``subgoal``."""
@@ -738,7 +772,7 @@ class SMILe:
                 "resumed run equal to an uninterrupted one"
             )
         cfg.update(overrides)
-        for key in ("local_interest", "initiation_rule"):
+        for key in ("local_interest", "initiation_rule", "subgoal_rule"):
             if cfg.get(key) == _CUSTOM:
                 raise ValueError(
                     f"checkpoint {p} was made with a custom {key} (a callable, not saved): "
