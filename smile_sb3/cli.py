@@ -20,7 +20,11 @@ from smile_sb3.discovery import SUBGOAL_RULES
 __all__ = ["build_parser", "main"]
 
 DEFAULT_ENV = "smile_sb3/FourRoom-v0"
-_REPRODUCE_MODULES = ("smile_sb3.experiments.four_room", "smile_sb3.experiments.playworld")
+_REPRODUCE_MODULES = (
+    "smile_sb3.experiments.four_room",
+    "smile_sb3.experiments.playworld",
+    "smile_sb3.experiments.compare",
+)
 _TOP_MODULES = ("smile_sb3.train",)
 
 

@@ -43,6 +43,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.wrappers import TimeLimit
 
+from smile_sb3.discovery import SUBGOAL_RULES
 from smile_sb3.envs import FourRoomEnv
 from smile_sb3.experiments._common import (
     add_dataclass_args,
@@ -153,6 +154,9 @@ class FourRoomConfig:
     """SMILe: gamma of the global interest, Eq. 2 (SMILe's default)"""
     local_interest: str = "smile"
     """SMILe: local interest measure: smile (Eq. 1), entropy or controllability"""
+    subgoal_rule: str = "smile"
+    """SMILe: how subgoals are chosen (smile_sb3.discovery): smile (Eq. 1-2, the paper),
+    betweenness, eigenoptions, covering, random, hallways (an oracle)"""
     smile_kwargs: dict[str, Any] = field(default_factory=dict)
     """other SMILe constructor arguments, e.g. {"min_prominence": 0.01}"""
     diffusion: bool = True
@@ -180,6 +184,10 @@ class FourRoomConfig:
             )
         if self.initiation not in ("learned", "all"):
             raise ValueError(f"initiation must be 'learned' or 'all', got {self.initiation!r}")
+        if self.subgoal_rule not in SUBGOAL_RULES:
+            raise ValueError(
+                f"subgoal_rule must be one of {sorted(SUBGOAL_RULES)}, got {self.subgoal_rule!r}"
+            )
         if self.goal_set not in ("nonstart", "all"):
             raise ValueError(f"goal_set must be 'nonstart' or 'all', got {self.goal_set!r}")
         if not 0.0 < self.learning_rate <= 1.0:
@@ -204,6 +212,7 @@ class FourRoomConfig:
             "initiation_coverage": self.initiation_coverage,
             "interest_gamma": self.interest_gamma,
             "local_interest": self.local_interest,
+            "subgoal_rule": self.subgoal_rule,
             "learning_rate": self.learning_rate,
             "exploration_rate": self.exploration_rate,
             "gamma": self.gamma,

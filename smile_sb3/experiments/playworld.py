@@ -56,6 +56,7 @@ import numpy as np
 from gymnasium.wrappers import TimeLimit
 
 from smile_sb3.callbacks.development import DevelopmentCallback
+from smile_sb3.discovery import SUBGOAL_RULES
 from smile_sb3.envs.playworld import EVENT_NAMES, PlayworldEnv
 from smile_sb3.experiments._common import (
     add_dataclass_args,
@@ -131,6 +132,8 @@ class PlayworldConfig:
     option_rule: str = "learned"
     """``"smile"``: SMILe's options as they are; ``"learned"``: initiation and termination
     limited to where the option learned something (``SMILe(option_termination="learned")``)."""
+    subgoal_rule: str = "smile"
+    """How stage one chooses subgoals (``SMILe(subgoal_rule=...)``; the paper: ``"smile"``)."""
     tasks: tuple[int, ...] = (1, 2, 3, 4, 5)
     """The extrinsic tasks of stage two, in order (the paper: 1 to 5)."""
     task_episodes: int = 1000
@@ -167,6 +170,11 @@ class PlayworldConfig:
                 raise ValueError(f"{name} must be a positive int, got {v!r}")
         if self.option_rule not in ("smile", "learned"):
             raise ValueError(f"option_rule must be 'smile' or 'learned', got {self.option_rule!r}")
+        if self.subgoal_rule not in SUBGOAL_RULES or self.subgoal_rule == "hallways":
+            raise ValueError(
+                f"subgoal_rule must be one of {sorted(set(SUBGOAL_RULES) - {'hallways'})} "
+                f"('hallways' is a Four-Room oracle), got {self.subgoal_rule!r}"
+            )
         if self.base_seed < 0:
             raise ValueError(f"base_seed must be >= 0, got {self.base_seed!r}")
         if self.max_skills is not None and self.max_skills < 1:
@@ -278,6 +286,7 @@ def _develop(cfg: PlayworldConfig, seed: int) -> tuple[SMILe, list[dict[str, Any
         gamma=cfg.gamma,
         max_option_steps=cfg.max_option_steps,
         option_termination="learned" if cfg.option_rule == "learned" else "subgoal",
+        subgoal_rule=cfg.subgoal_rule,
     )
     recorder = _PhaseRecorder(log)
     with warnings.catch_warnings():
@@ -986,6 +995,10 @@ def add_cli(subparsers: Any) -> None:
             "choices": ("smile", "learned"),
             "help": "'smile': options as SMILe makes them; 'learned': initiation and termination "
             "limited to the states where the option learned a value (default %(default)s)",
+        },
+        "subgoal_rule": {
+            "choices": tuple(r for r in SUBGOAL_RULES if r != "hallways"),
+            "help": "how stage one chooses subgoals (smile_sb3.discovery; default %(default)s)",
         },
     }
     add_dataclass_args(p, PlayworldConfig, only=cli, overrides=cli)

@@ -1,0 +1,509 @@
+"""Head to head: SMILe's subgoals against the other subgoal-discovery rules of the field.
+
+``smile-sb3 reproduce compare`` runs, on the same worlds, with the same babbling model, the same
+skill acquisition and the same task learners, every rule of :mod:`smile_sb3.discovery`
+(``smile``, ``betweenness``, ``eigenoptions``, ``covering``, ``random`` and the Four-Room oracle
+``hallways``), so that the subgoal choice is the only difference:
+
+1. *Development.* For each map, rule and development seed, ``SMILe(subgoal_rule=rule)`` develops
+   ``skills`` options on the task-free Four-Room, exactly as the Table 1 protocol's SMILe does
+   (:func:`smile_sb3.experiments.four_room.develop_smile`, same seeds: the ``smile`` rule's
+   option sets are Table 1's).
+2. *Tasks* (the Table 1 protocol): the same ``goals`` random goals for every rule; for each
+   learner preset (``recommended``: interruption + intra-option learning + primitive-first ties;
+   ``paper-literal``: SMDP Q-learning, random ties), development seed, goal and method (Q-learning
+   on primitives, or primitives + a rule's options) a fresh learner learns ``episodes`` episodes;
+   the sum of primitive steps is the cost. Every rule's task on a (seed, goal) uses the same task
+   seed (common random numbers), and Q-learning's is Table 1's.
+3. *Report*: mean and max over goals per development seed, the mean over seeds with a 95%
+   bootstrap CI across seeds, each rule's ratio to Q-learning (per seed, then the same) and the
+   share of goals where it beats Q-learning; the exact diffusion time of each option set; a
+   figure of each rule's subgoals on each map. Playworld stage two (optional, ``--playworld``):
+   each rule's options (``hallways`` excluded) on tasks 1-5 in turn, Q-learning's total over the
+   rule's total (development included) at the end.
+
+Outputs in ``--out``: ``results.json`` (deterministic: identical for every ``--jobs``),
+``table.md``, ``subgoals.png``, ``timing.json``, ``options/<map>_<rule>_dev<d>.zip``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from smile_sb3.discovery import SUBGOAL_RULES
+from smile_sb3.envs import FourRoomEnv
+from smile_sb3.experiments import four_room as fr
+from smile_sb3.experiments._common import (
+    add_dataclass_args,
+    bootstrap_ci,
+    check_jobs,
+    dataclass_from_args,
+    diffusion_times,
+    run_tasks,
+    task_seed,
+)
+from smile_sb3.options import OptionSet, atomic_write_bytes
+
+__all__ = ["LEARNER_PRESETS", "CompareConfig", "add_cli", "format_tables", "run"]
+
+LEARNER_PRESETS: dict[str, dict[str, Any]] = {
+    "recommended": {"interrupt": True, "intra_option": True, "tie_break": "primitives"},
+    "paper-literal": {"interrupt": False, "intra_option": False, "tie_break": "random"},
+}
+"""Task-learner settings compared (``FourRoomConfig`` / ``PlayworldConfig`` fields)."""
+
+_RULE_LABELS = {
+    "smile": "SMILe (Eq. 1-2)",
+    "betweenness": "Betweenness (Simsek & Barto 2008)",
+    "eigenoptions": "Eigenoptions (Machado et al. 2017)",
+    "covering": "Covering options (Jinnai et al. 2019)",
+    "random": "Random subgoals",
+    "hallways": "Hallways (oracle)",
+}
+_Q = "q_learning"
+_KEY_BOOT = 11
+
+
+def _split(text: str) -> tuple[str, ...]:
+    return tuple(t.strip() for t in str(text).split(",") if t.strip())
+
+
+@dataclass
+class CompareConfig:
+    """Configuration of the subgoal-rule comparison (``smile-sb3 reproduce compare``)."""
+
+    rules: str = "smile,betweenness,eigenoptions,covering,random,hallways"
+    """comma-separated subgoal rules (smile_sb3.discovery)"""
+    maps: str = "13x13,10x10"
+    """comma-separated Four-Room maps"""
+    learners: str = "recommended,paper-literal"
+    """comma-separated task-learner presets: recommended, paper-literal"""
+    goals: int = 1000
+    """random goals per map (the Table 1 protocol: 1000)"""
+    seeds: int = 5
+    """development seeds per rule (confidence intervals across them)"""
+    seed: int = 0
+    """base seed (the Table 1 protocol's --seed: same goals, same SMILe options)"""
+    jobs: int = 1
+    """worker processes (0: all CPUs); results do not depend on it"""
+    out: str = "runs/compare"
+    """output folder"""
+    episodes: int = 100
+    """learning episodes per goal"""
+    skills: int = 4
+    """options per set"""
+    playworld: bool = True
+    """also compare the rules on Playworld stage two (tasks 1-5; hallways excluded)"""
+    playworld_task_episodes: int = 1000
+    """Playworld: episodes per task (the paper: 1000)"""
+    babbling_episodes: int = 50
+    """babbling episodes per phase (SMILe's default), in both worlds"""
+    acquisition_episodes: int = 200
+    """episodes of one skill acquisition (SMILe's default), in both worlds"""
+    four_room_kwargs: dict[str, Any] = dataclasses.field(default_factory=dict)
+    """other FourRoomConfig fields, e.g. {"failure_prob": 0.1}"""
+    diffusion: bool = True
+    """compute the exact diffusion time of every option set"""
+    figures: bool = True
+    """draw subgoals.png"""
+    progress: bool = True
+    """show progress bars"""
+
+    def rule_list(self) -> tuple[str, ...]:
+        return _split(self.rules)
+
+    def map_list(self) -> tuple[str, ...]:
+        return _split(self.maps)
+
+    def learner_list(self) -> tuple[str, ...]:
+        return _split(self.learners)
+
+    def validate(self) -> None:
+        """Raise ``ValueError`` naming the first bad field."""
+        rules = self.rule_list()
+        if not rules or any(r not in SUBGOAL_RULES for r in rules):
+            raise ValueError(
+                f"rules must be a comma-separated list of {sorted(SUBGOAL_RULES)}, got "
+                f"{self.rules!r}"
+            )
+        learners = self.learner_list()
+        if not learners or any(x not in LEARNER_PRESETS for x in learners):
+            raise ValueError(
+                f"learners must be a comma-separated list of {sorted(LEARNER_PRESETS)}, got "
+                f"{self.learners!r}"
+            )
+        if not self.map_list():
+            raise ValueError(f"maps must name at least one Four-Room map, got {self.maps!r}")
+        for name in ("goals", "seeds", "episodes", "skills", "playworld_task_episodes"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
+        if not isinstance(self.four_room_kwargs, dict):
+            raise ValueError(f"four_room_kwargs must be a dict, got {self.four_room_kwargs!r}")
+        check_jobs(self.jobs)
+        for m in self.map_list():
+            self.four_room(m, self.learner_list()[0]).validate()  # a bad map or field
+
+    def four_room(self, map_name: str, learner: str, rule: str = "smile") -> fr.FourRoomConfig:
+        """The Table 1 configuration of one map, learner preset and subgoal rule."""
+        kw: dict[str, Any] = {
+            "goals": self.goals,
+            "seeds": self.seeds,
+            "seed": self.seed,
+            "episodes": self.episodes,
+            "skills": self.skills,
+            "map": map_name,
+            "babbling_episodes": self.babbling_episodes,
+            "acquisition_episodes": self.acquisition_episodes,
+            "subgoal_rule": rule,
+            "density_runs": self.seeds,
+            "progress": False,
+            "figures": False,
+        }
+        kw.update(self.four_room_kwargs)
+        kw.update(LEARNER_PRESETS[learner])
+        return fr.FourRoomConfig(**kw)
+
+    def results_config(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        for k in ("jobs", "out", "progress", "figures"):
+            d.pop(k)
+        d["learner_presets"] = {k: LEARNER_PRESETS[k] for k in self.learner_list()}
+        return d
+
+
+# --- tasks ---------------------------------------------------------------------------------------
+_WORKER: dict[str, Any] = {}
+
+
+def _dev_task(task: tuple[fr.FourRoomConfig, int]) -> dict[str, Any]:
+    cfg, dev = task
+    return fr.develop_smile(cfg, dev)
+
+
+def _init_worker(sets: dict[tuple[str, str, int], str], goals: dict[str, list[int]]) -> None:
+    _WORKER.clear()
+    _WORKER["sets"] = {k: OptionSet.from_bytes(bytes.fromhex(v), str(k)) for k, v in sets.items()}
+    _WORKER["goals"] = goals
+
+
+def _goal_task(task: tuple[fr.FourRoomConfig, str, int, int]) -> int:
+    cfg, method, dev, gi = task
+    options = None if method == _Q else _WORKER["sets"][(cfg.map, method, dev)]
+    mi = fr.METHODS.index("q_learning" if method == _Q else "smile")
+    seed = task_seed(cfg.seed, fr._KEY_TASK, dev, gi, mi)
+    goal = _WORKER["goals"][cfg.map][gi]
+    return int(fr.learn_goal(cfg, options, goal, seed)["steps"])
+
+
+def _playworld_task(task: tuple[Any, int]) -> dict[str, Any]:
+    from smile_sb3.experiments import playworld as pw
+
+    out = pw.run_seed(task)
+    out.pop("_options", None)
+    out.pop("_seconds", None)
+    return out
+
+
+# --- statistics -----------------------------------------------------------------------------------
+def _ci(x: np.ndarray, seed: int) -> list[float]:
+    lo, hi = bootstrap_ci(x, seed=seed)
+    return [lo, hi]
+
+
+def summarise(totals: dict[str, np.ndarray], seed: int) -> dict[str, Any]:
+    """Per method: mean / max over goals (per seed, then mean and CI over seeds); per rule: the
+    ratios to Q-learning (per seed, then the same) and the share of goals it wins (paired).
+
+    Args:
+        totals: ``{method: array (seeds, goals)}`` with the key ``"q_learning"``.
+        seed: seed of the bootstrap.
+    """
+    q = totals[_Q]
+    qm, qx = q.mean(axis=1), q.max(axis=1)
+    out: dict[str, Any] = {}
+    for k, (m, t) in enumerate(sorted(totals.items())):
+        means, maxes = t.mean(axis=1), t.max(axis=1)
+        row: dict[str, Any] = {
+            "mean": float(means.mean()),
+            "mean_ci": _ci(means, task_seed(seed, _KEY_BOOT, k, 0)),
+            "max": float(maxes.mean()),
+            "max_ci": _ci(maxes, task_seed(seed, _KEY_BOOT, k, 1)),
+            "per_seed_mean": means.tolist(),
+            "per_seed_max": maxes.tolist(),
+        }
+        if m != _Q:
+            rm, rx = means / qm, maxes / qx
+            row.update(
+                ratio_mean=float(rm.mean()),
+                ratio_mean_ci=_ci(rm, task_seed(seed, _KEY_BOOT, k, 2)),
+                ratio_max=float(rx.mean()),
+                ratio_max_ci=_ci(rx, task_seed(seed, _KEY_BOOT, k, 3)),
+                win_rate=float(np.mean(t < q)),
+            )
+        out[m] = row
+    return out
+
+
+def format_tables(results: dict[str, Any]) -> str:
+    """The markdown comparison tables (one per map and learner preset; Playworld after)."""
+    cfg = results["config"]
+    lines = [
+        f"Subgoal rules head to head: Four-Room, {cfg['goals']} random goals, sum of primitive "
+        f"steps over {cfg['episodes']} episodes; mean over {cfg['seeds']} development seeds "
+        "[95% bootstrap CI across seeds]. Ratio: rule / Q-learning (per seed, then mean). "
+        "'wins': share of (seed, goal) tasks where the rule's cost is below Q-learning's.",
+    ]
+    for map_name, per_learner in results["four_room"].items():
+        for learner, res in per_learner.items():
+            lines += [
+                "",
+                f"### {map_name}, {learner} learner",
+                "",
+                "| Subgoals | Mean | Max | ratio mean | ratio max | wins | diffusion time |",
+                "|---|---|---|---|---|---|---|",
+            ]
+            for m, r in res["summary"].items():
+                label = "Q-learning (no options)" if m == _Q else _RULE_LABELS.get(m, m)
+                dt = results["diffusion_time"].get(map_name, {}).get(m)
+                dts = "" if not dt else f"{float(np.mean(dt)):.4g}"
+                ratio = (
+                    ("", "", "")
+                    if m == _Q
+                    else (
+                        f"{r['ratio_mean']:.3f} [{r['ratio_mean_ci'][0]:.3f}, "
+                        f"{r['ratio_mean_ci'][1]:.3f}]",
+                        f"{r['ratio_max']:.3f} [{r['ratio_max_ci'][0]:.3f}, "
+                        f"{r['ratio_max_ci'][1]:.3f}]",
+                        f"{100 * r['win_rate']:.1f}%",
+                    )
+                )
+                lines.append(
+                    f"| {label} | {r['mean']:.4g} [{r['mean_ci'][0]:.4g}, {r['mean_ci'][1]:.4g}] "
+                    f"| {r['max']:.4g} [{r['max_ci'][0]:.4g}, {r['max_ci'][1]:.4g}] | "
+                    f"{ratio[0]} | {ratio[1]} | {ratio[2]} | {dts} |"
+                )
+    pw = results.get("playworld")
+    if pw:
+        lines += [
+            "",
+            "### Playworld stage two (tasks 1-5 in turn): Q-learning's total steps over the "
+            "rule's (development included) at the end; > 1: the rule's options pay off",
+            "",
+            "| Subgoals | " + " | ".join(pw) + " |",
+            "|---|" + "---|" * len(pw),
+        ]
+        rules = list(next(iter(pw.values())))
+        for rule in rules:
+            cells = []
+            for learner in pw:
+                st = pw[learner][rule]["final_ratio_q_over_smile"]
+                cells.append(f"{st['mean']:.3f} [{st['ci95'][0]:.3f}, {st['ci95'][1]:.3f}]")
+            lines.append(f"| {_RULE_LABELS.get(rule, rule)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def plot_subgoals(results: dict[str, Any], path: Path) -> None:
+    """One panel per map and rule: how often each cell was a subgoal over the seeds."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    maps = list(results["subgoals"])
+    rules = list(next(iter(results["subgoals"].values())))
+    fig, axes = plt.subplots(
+        len(maps), len(rules), figsize=(2.3 * len(rules), 2.5 * len(maps)), squeeze=False
+    )
+    cmap = matplotlib.colormaps["magma"].with_extremes(bad="#1b3a5c")
+    for i, m in enumerate(maps):
+        env = FourRoomEnv(m)
+        for j, rule in enumerate(rules):
+            counts = np.zeros(env.n_states)
+            for sg in results["subgoals"][m][rule]:
+                for s in sg:
+                    counts[s] += 1
+            ax = axes[i, j]
+            ax.imshow(np.ma.masked_invalid(env.grid_values(counts)), cmap=cmap)
+            r0, c0 = env.cell(env.start_state)
+            ax.text(c0, r0, "S", color="cyan", ha="center", va="center", fontsize=8)
+            ax.set_title(f"{m}: {rule}", fontsize=8)
+            ax.set_xticks([])
+            ax.set_yticks([])
+    fig.suptitle("Subgoals chosen by each rule (counts over development seeds; S: start)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+# --- the experiment -------------------------------------------------------------------------------
+def run(cfg: CompareConfig) -> dict[str, Any]:
+    """Run the comparison; write results.json, table.md, subgoals.png, timing.json, options.
+
+    Returns:
+        the results dict (also in ``results.json``).
+    """
+    cfg.validate()
+    t0 = time.perf_counter()
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = check_jobs(cfg.jobs)
+    rules, maps, learners = cfg.rule_list(), cfg.map_list(), cfg.learner_list()
+    # 1. development: one option set per (map, rule, seed); the learner does not matter here
+    dev_tasks = [
+        (cfg.four_room(m, learners[0], r), d) for m in maps for r in rules for d in range(cfg.seeds)
+    ]
+    devs = run_tasks(
+        _dev_task, dev_tasks, jobs, desc="development", progress=cfg.progress, chunksize=1
+    )
+    sets: dict[tuple[str, str, int], str] = {}
+    subgoals: dict[str, dict[str, list[list[int]]]] = {m: {r: [] for r in rules} for m in maps}
+    dev_steps: dict[str, dict[str, list[int]]] = {m: {r: [] for r in rules} for m in maps}
+    for (fc, d), res in zip(dev_tasks, devs):
+        sets[(fc.map, fc.subgoal_rule, d)] = res["options"]
+        subgoals[fc.map][fc.subgoal_rule].append(res["subgoals"])
+        dev_steps[fc.map][fc.subgoal_rule].append(res["primitive_steps"])
+        atomic_write_bytes(
+            out / "options" / f"{fc.map}_{fc.subgoal_rule}_dev{d}.zip",
+            bytes.fromhex(res["options"]),
+        )
+    t_dev = time.perf_counter()
+    # 2. tasks
+    goals = {m: fr.draw_goals(cfg.four_room(m, learners[0])).tolist() for m in maps}
+    methods = (_Q, *rules)
+    tasks = [
+        (cfg.four_room(m, learner), meth, d, gi)
+        for m in maps
+        for learner in learners
+        for meth in methods
+        for d in range(cfg.seeds)
+        for gi in range(cfg.goals)
+    ]
+    steps = run_tasks(
+        _goal_task,
+        tasks,
+        jobs,
+        initializer=_init_worker,
+        initargs=(sets, goals),
+        desc="tasks",
+        progress=cfg.progress,
+    )
+    t_tasks = time.perf_counter()
+    four: dict[str, Any] = {}
+    it = iter(steps)
+    for m in maps:
+        four[m] = {}
+        for learner in learners:
+            totals = {}
+            for meth in methods:
+                arr = np.array([[next(it) for _ in range(cfg.goals)] for _ in range(cfg.seeds)])
+                totals[meth] = arr.astype(np.float64)
+            four[m][learner] = {
+                "summary": summarise(totals, cfg.seed),
+                "totals": {k: v.astype(np.int64).tolist() for k, v in totals.items()},
+            }
+    # 3. diffusion times
+    diffusion: dict[str, dict[str, list[float]]] = {}
+    if cfg.diffusion:
+        for m in maps:
+            fc = cfg.four_room(m, learners[0])
+            P = FourRoomEnv(fc.map, fc.failure_prob).transition_matrix()
+            diffusion[m] = {_Q: [diffusion_times(P, None, fc.option_cap)["primitive"]]}
+            for r in rules:
+                diffusion[m][r] = [
+                    diffusion_times(
+                        P, OptionSet.from_bytes(bytes.fromhex(sets[(m, r, d)])), fc.option_cap
+                    )["primitive"]
+                    for d in range(cfg.seeds)
+                ]
+    # 4. Playworld stage two
+    playworld: dict[str, Any] = {}
+    t_pw0 = time.perf_counter()
+    if cfg.playworld:
+        from smile_sb3.experiments import playworld as pw
+
+        pw_rules = [r for r in rules if r != "hallways"]
+        pw_tasks = []
+        for learner in learners:
+            for r in pw_rules:
+                pcfg = pw.PlayworldConfig(
+                    seeds=cfg.seeds,
+                    base_seed=cfg.seed,
+                    task_episodes=cfg.playworld_task_episodes,
+                    babbling_episodes=cfg.babbling_episodes,
+                    acquisition_episodes=cfg.acquisition_episodes,
+                    subgoal_rule=r,
+                    progress=False,
+                    **LEARNER_PRESETS[learner],
+                )
+                pw_tasks += [(pcfg, i) for i in range(cfg.seeds)]
+        runs = run_tasks(
+            _playworld_task, pw_tasks, jobs, desc="playworld", progress=cfg.progress, chunksize=1
+        )
+        k = 0
+        for learner in learners:
+            playworld[learner] = {}
+            for r in pw_rules:
+                chunk = runs[k : k + cfg.seeds]
+                pcfg = pw_tasks[k][0]
+                k += cfg.seeds
+                agg = pw.analyse(pcfg, chunk)["aggregate"]
+                playworld[learner][r] = {
+                    key: agg[key]
+                    for key in ("final_ratio_q_over_smile", "smile_total", "q_total", "n_skills")
+                }
+    t_end = time.perf_counter()
+    results: dict[str, Any] = {
+        "experiment": "compare_subgoal_rules",
+        "config": cfg.results_config(),
+        "goals": goals,
+        "subgoals": subgoals,
+        "development_primitive_steps": dev_steps,
+        "four_room": four,
+        "diffusion_time": diffusion,
+        "playworld": playworld,
+    }
+    if cfg.figures:
+        plot_subgoals(results, out / "subgoals.png")
+    atomic_write_bytes(out / "table.md", format_tables(results).encode())
+    atomic_write_bytes(out / "results.json", json.dumps(results, indent=1).encode())
+    timing = {
+        "jobs": jobs,
+        "wall_s": t_end - t0,
+        "development_s": t_dev - t0,
+        "tasks_s": t_tasks - t_dev,
+        "playworld_s": t_end - t_pw0,
+    }
+    atomic_write_bytes(out / "timing.json", json.dumps(timing, indent=1).encode())
+    results["timing"] = timing
+    return results
+
+
+# --- command line ---------------------------------------------------------------------------------
+def add_cli(subparsers: Any) -> None:
+    """Register ``smile-sb3 reproduce compare``."""
+    p = subparsers.add_parser(
+        "compare",
+        help="SMILe against other subgoal-discovery rules (betweenness, eigenoptions, ...)",
+        description="Develop options with every subgoal rule (same babbling, acquisition and "
+        "task learner), learn the Table 1 tasks (and Playworld stage two) with them, and "
+        "write results.json, table.md and subgoals.png to --out.",
+    )
+    add_dataclass_args(p, CompareConfig)
+    p.set_defaults(func=_run_cli)
+
+
+def _run_cli(args: Any) -> int:
+    cfg = dataclass_from_args(CompareConfig, args)
+    results = run(cfg)
+    print(format_tables(results), end="")
+    print(f"\nwall time {results['timing']['wall_s']:.1f} s with {results['timing']['jobs']} jobs")
+    print(f"wrote {Path(cfg.out) / 'results.json'}, table.md and subgoals.png")
+    return 0
