@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable
-from typing import Any, SupportsFloat
+from collections.abc import Callable, Iterable
+from typing import Any, NamedTuple, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -12,7 +12,59 @@ from gymnasium import spaces
 from smile_sb3.options import OptionSet
 from smile_sb3.spaces import StateIndexer
 
-__all__ = ["OptionActionSpace", "OptionsWrapper", "UnavailableOptionError", "check_gamma"]
+__all__ = [
+    "OptionActionSpace",
+    "OptionsWrapper",
+    "PrimitiveTransition",
+    "UnavailableOptionError",
+    "check_gamma",
+]
+
+#: Why a decision ended: the values of ``info["option_stop"]``.
+OPTION_STOPS = ("primitive", "termination", "interrupt", "episode_end", "cap")
+
+InterruptFn = Callable[[Any, int, int], bool]
+
+
+class PrimitiveTransition(NamedTuple):
+    """One primitive step of a decision, as listed in ``info["primitive_transitions"]``.
+
+    Attributes:
+        state: state id before the step.
+        action: the primitive action taken.
+        reward: the env's reward for the step (undiscounted).
+        next_state: state id after the step.
+        terminated: whether the step terminated the episode.
+        options: ids of the options running at that step, outermost (the decision's top-level
+            option) first; ``()`` for a primitive decision.
+
+    Example:
+        >>> t = PrimitiveTransition(0, 1, 0.5, 1, False, (2, 0))
+        >>> t.next_state, t.options[0]
+        (1, 2)
+    """
+
+    state: int
+    action: int
+    reward: float
+    next_state: int
+    terminated: bool
+    options: tuple[int, ...]
+
+
+def _check_interrupt(fn: Any) -> InterruptFn | None:
+    if fn is not None and not callable(fn):
+        raise TypeError(
+            f"interrupt must be a callable (obs, option_id, steps_so_far) -> bool or None, got "
+            f"{type(fn).__name__}"
+        )
+    return fn  # type: ignore[no-any-return]
+
+
+def _check_flag(flag: Any, name: str) -> bool:
+    if not isinstance(flag, (bool, np.bool_)):
+        raise TypeError(f"{name} must be True or False, got {flag!r}")
+    return bool(flag)
 
 
 class UnavailableOptionError(ValueError):
@@ -86,7 +138,15 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
     - ``option_discount``: ``gamma ** k`` (what a learner must bootstrap with),
     - ``option``: the option index ``j``, or ``-1`` for a primitive,
     - ``option_interrupted``: ``True`` if the option stopped before its subgoal (episode end,
-      ``max_option_steps``, or an interrupt state),
+      ``max_option_steps``, an interrupt state or the ``interrupt`` hook),
+    - ``option_stop``: why the decision ended: ``"primitive"`` (a primitive action),
+      ``"termination"`` (the option's ``beta`` is 1 in the state reached), ``"episode_end"``
+      (terminated or truncated), ``"cap"`` (``max_option_steps``) or ``"interrupt"`` (an
+      interrupt state or the ``interrupt`` hook), in this order of precedence when several hold,
+    - ``option_reward_sum``: the undiscounted sum of the primitive rewards of the decision (the
+      episode return SB3's ``Monitor`` counts),
+    - ``primitive_transitions`` (only with ``record_primitives=True``): the primitive steps of
+      the decision, a list of :class:`PrimitiveTransition`,
     - ``action_mask``: on the step that ends an episode, the
       availability of each action in the final state, read-only — a ``VecEnv`` resets the env
       before a learner could call :meth:`action_masks` there (Gymnasium's key, as in Taxi).
@@ -97,20 +157,38 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
     :class:`UnavailableOptionError`, and ``action_space.sample()`` draws only available actions
     (:class:`OptionActionSpace`).
 
+    Execution is call-and-return: the option's policy picks a primitive or an earlier option;
+    a called option runs until it terminates, then its caller picks again in the state reached
+    (the caller's ``beta`` is checked only when control is back with it). After every primitive
+    step the whole execution stops when the episode ends, when the top-level option has run
+    ``max_option_steps`` steps, on arrival in a state of :meth:`set_interrupt_states`, or when
+    the ``interrupt`` hook says so. The hook is asked after every primitive step of a running
+    top-level option (its own or those of the options it calls), never before the first step,
+    and only when the step did not already end the episode, reach the cap, or reach a state
+    where the top-level option terminates. Stopped early, the step returns the partial SMDP
+    transition (reward and ``option_steps`` so far).
+
     Args:
         env: env with a ``Discrete`` primitive action space and a discrete observation space.
         options: the options; ``None`` or an empty set means primitives only.
         gamma: discount used to sum rewards inside an option, in ``[0, 1)``.
         max_option_steps: cap on the primitive steps of one top-level option execution (an option
             that loops is interrupted there); ``None`` means no cap.
+        indexer: the state indexer to share (default: one for the observation space).
+        interrupt: ``None`` or a callable ``(obs, option_id, steps_so_far) -> bool``: ``True``
+            stops the running top-level option ``option_id`` in the state of ``obs`` reached
+            after ``steps_so_far`` primitive steps (e.g. when a learner values another action
+            more there; see :meth:`set_interrupt`).
+        record_primitives: list the primitive steps of every decision in
+            ``info["primitive_transitions"]`` (what intra-option learning needs).
 
     Example:
         >>> import gymnasium as gym
         >>> env = OptionsWrapper(gym.make("FrozenLake-v1", is_slippery=False), None, gamma=0.9)
         >>> obs, info = env.reset(seed=0)
         >>> _, r, term, trunc, info = env.step(2)
-        >>> info["option_steps"], info["option_discount"]
-        (1, 0.9)
+        >>> info["option_steps"], info["option_discount"], info["option_stop"]
+        (1, 0.9, 'primitive')
     """
 
     def __init__(
@@ -120,6 +198,8 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         gamma: float = 0.95,
         max_option_steps: int | None = 1000,
         indexer: StateIndexer | None = None,
+        interrupt: InterruptFn | None = None,
+        record_primitives: bool = False,
     ) -> None:
         if not isinstance(env, gym.Env):
             raise TypeError(f"env must be a gymnasium.Env, got {type(env).__name__}")
@@ -140,6 +220,8 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
             raise TypeError(f"indexer must be a StateIndexer or None, got {type(indexer).__name__}")
         if options is not None and not isinstance(options, OptionSet):
             raise TypeError(f"options must be an OptionSet or None, got {type(options).__name__}")
+        interrupt = _check_interrupt(interrupt)
+        record_primitives = _check_flag(record_primitives, "record_primitives")
         n_prim = int(env.action_space.n)
         if options is None:
             options = OptionSet(n_prim, StateIndexer(env.observation_space).n_states)
@@ -151,7 +233,10 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         else:
             options.check_env(env, source="options")  # OptionsFileError (a ValueError)
         gym.utils.RecordConstructorArgs.__init__(
-            self, gamma=gamma, max_option_steps=max_option_steps
+            self,
+            gamma=gamma,
+            max_option_steps=max_option_steps,
+            record_primitives=record_primitives,
         )
         gym.Wrapper.__init__(self, env)
         self.options = options
@@ -165,6 +250,8 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         self._opts = list(options)
         self._inner_step = env.step
         self._interrupt: frozenset[int] = frozenset()
+        self.interrupt: InterruptFn | None = interrupt
+        self.record_primitives = record_primitives
         self._obs: Any = None
         self._state: int | None = None
         self._mask_table: np.ndarray | None = None
@@ -179,7 +266,12 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         self._term = False
         self._trunc = False
         self._stop = False
+        self._rsum = 0.0
         self._info: dict[str, Any] = {}
+        self._top: Any = None
+        self._top_id = -1
+        self._stack: list[int] = []
+        self._record: list[PrimitiveTransition] | None = None
 
     # --- public helpers ------------------------------------------------------------------
     @property
@@ -235,6 +327,25 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         """Interrupt any running option on arrival in one of ``states`` (e.g. a subgoal)."""
         self._interrupt = frozenset(int(s) for s in (states or ()))
 
+    def set_interrupt(self, fn: InterruptFn | None) -> None:
+        """Install (or with ``None`` remove) the ``interrupt`` hook.
+
+        Works through SB3's ``VecEnv.env_method("set_interrupt", fn)`` (``fn`` must pickle for
+        a ``SubprocVecEnv``).
+
+        Example:
+            >>> import gymnasium as gym
+            >>> w = OptionsWrapper(gym.make("FrozenLake-v1"))
+            >>> w.set_interrupt(lambda obs, option_id, steps: steps >= 2)
+            >>> w.interrupt(0, 0, 2)
+            True
+        """
+        self.interrupt = _check_interrupt(fn)
+
+    def set_record_primitives(self, flag: bool) -> None:
+        """Switch ``info["primitive_transitions"]`` on or off (also via ``env_method``)."""
+        self.record_primitives = _check_flag(flag, "record_primitives")
+
     # --- gym API -------------------------------------------------------------------------
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -250,16 +361,21 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
             raise ValueError(f"action must be an integer action id, got {action!r}")
         n_prim = self.n_primitive
         if 0 <= a < n_prim:  # the hot path: one primitive step
+            if self.record_primitives:
+                return self._recorded_primitive(a)
             obs, r, term, trunc, info = self._inner_step(a)
             self._obs = obs
             self._state = None
+            r = float(r)
             info["option_steps"] = 1
             info["option_discount"] = self.gamma
             info["option"] = -1
             info["option_interrupted"] = False
+            info["option_stop"] = "primitive"
+            info["option_reward_sum"] = r
             if term or trunc:
                 info["action_mask"] = self._current_mask()
-            return obs, float(r), bool(term), bool(trunc), info
+            return obs, r, bool(term), bool(trunc), info
         if not 0 <= a < self.options.n_actions:
             raise ValueError(f"action must be in [0, {self.options.n_actions}), got {action!r}")
         s = self.state
@@ -268,40 +384,100 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
                 f"option {a - n_prim} (action {a}, {self._opts[a - n_prim].name!r}) is not "
                 f"available in state {s}; choose among actions where action_masks() is True"
             )
+        j = a - n_prim
         self._k = 0
         self._ret = 0.0
+        self._rsum = 0.0
         self._disc = 1.0
         self._term = self._trunc = self._stop = False
         self._info = {}
-        reached = self._run_option(a - n_prim)
+        self._top = self._opts[j]
+        self._top_id = j
+        self._record = [] if self.record_primitives else None
+        try:
+            reached = self._run_option(j)
+        finally:
+            self._stack.clear()
         info = self._info
         info["option_steps"] = self._k
         info["option_discount"] = self._disc
-        info["option"] = a - n_prim
+        info["option"] = j
         info["option_interrupted"] = not reached
+        info["option_stop"] = self._stop_reason()
+        info["option_reward_sum"] = self._rsum
+        if self._record is not None:
+            info["primitive_transitions"] = self._record
+            self._record = None
         if self._term or self._trunc:
             info["action_mask"] = self._current_mask()
         return self._obs, self._ret, self._term, self._trunc, info
 
+    def _recorded_primitive(self, a: int) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        s = self.state
+        obs, r, term, trunc, info = self._inner_step(a)
+        self._obs = obs
+        self._state = None
+        r = float(r)
+        info["option_steps"] = 1
+        info["option_discount"] = self.gamma
+        info["option"] = -1
+        info["option_interrupted"] = False
+        info["option_stop"] = "primitive"
+        info["option_reward_sum"] = r
+        info["primitive_transitions"] = [PrimitiveTransition(s, a, r, self.state, bool(term), ())]
+        if term or trunc:
+            info["action_mask"] = self._current_mask()
+        return obs, r, bool(term), bool(trunc), info
+
+    def _stop_reason(self) -> str:
+        """Why the option execution that just ended stopped (the precedence of the docs)."""
+        if self._term or self._trunc:
+            return "episode_end"
+        if self._top.terminates(self._state):
+            return "termination"
+        if self.max_option_steps is not None and self._k >= self.max_option_steps:
+            return "cap"
+        return "interrupt"
+
     # --- the one routine that executes options -------------------------------------------
     def _primitive(self, a: int) -> None:
+        s0 = self._state
         obs, r, term, trunc, info = self.env.step(a)
-        self._ret += self._disc * float(r)
+        r = float(r)
+        self._ret += self._disc * r
+        self._rsum += r
         self._disc *= self.gamma
         self._k += 1
         self._obs = obs
-        self._state = self.indexer.index(obs)
+        s = self._state = self.indexer.index(obs)
         self._term = bool(term)
         self._trunc = bool(trunc)
         self._info = info
-        if self._term or self._trunc or self._state in self._interrupt:
+        if self._record is not None:
+            self._record.append(
+                PrimitiveTransition(s0, a, r, s, self._term, tuple(self._stack))  # type: ignore[arg-type]
+            )
+        if self._term or self._trunc or s in self._interrupt:
             self._stop = True
         elif self.max_option_steps is not None and self._k >= self.max_option_steps:
+            self._stop = True
+        elif (
+            self.interrupt is not None
+            and not self._top.terminates(s)
+            and self.interrupt(obs, self._top_id, self._k)
+        ):
             self._stop = True
 
     def _run_option(self, j: int) -> bool:
         """Run option ``j`` until it terminates; return whether it reached its own subgoal."""
         opt = self._opts[j]
+        self._stack.append(j)
+        try:
+            return self._run_loop(opt)
+        finally:
+            self._stack.pop()
+
+    def _run_loop(self, opt: Any) -> bool:
         n_prim = self.n_primitive
         while True:
             s = self._state
