@@ -162,6 +162,9 @@ class TabularSkillLearner:
             exploration_rate=agent.exploration_rate,
             gamma=agent.gamma,
             seed=seed,
+            interrupt=False,  # skill acquisition is the paper's SMDP Q-learning
+            intra_option=False,
+            tie_break="random",
         )
         rng = np.random.default_rng(seed)
         obs, _ = task.reset(seed=seed)

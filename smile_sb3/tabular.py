@@ -6,6 +6,7 @@ import io
 import json
 import os
 import time
+import warnings
 import zipfile
 from collections import deque
 from pathlib import Path
@@ -27,10 +28,25 @@ from smile_sb3.options import atomic_write_bytes, resolve_path
 from smile_sb3.spaces import shared_indexer
 from smile_sb3.wrappers.options_wrapper import check_gamma
 
-__all__ = ["OptionQLearning"]
+__all__ = ["TIE_BREAKS", "OptionQLearning"]
 
 
 _RAND_BATCH = 8192
+
+#: The values of ``OptionQLearning(tie_break=...)``.
+TIE_BREAKS = ("random", "primitives", "first")
+
+
+def _check_bool(x: Any, name: str) -> bool:
+    if not isinstance(x, (bool, np.bool_)):
+        raise TypeError(f"{name} must be True or False, got {x!r}")
+    return bool(x)
+
+
+def _check_tie_break(x: Any) -> str:
+    if not isinstance(x, str) or x not in TIE_BREAKS:
+        raise ValueError(f"tie_break must be one of {', '.join(map(repr, TIE_BREAKS))}, got {x!r}")
+    return x
 
 
 def _check_rate(x: float, name: str, lo_open: bool) -> float:
@@ -57,6 +73,61 @@ class _Uniforms:
         self.i = 0
 
 
+class _OptionTables:
+    """What interruption and intra-option learning read about the options, per state (cached).
+
+    ``match(s)[a]``: the options that can start in ``s`` and whose policy, resolved from
+    scratch at ``s`` through the options it calls, takes primitive ``a`` (index order);
+    ``stops(s)[j]``: option ``j`` terminates in ``s`` or cannot start there (its value is not
+    bootstrapped there); ``can_start(s)[j]``: ``s`` is in option ``j``'s initiation set.
+    """
+
+    def __init__(self, options: Any, n_primitive: int) -> None:
+        self.opts = list(options)
+        self.n_prim = int(n_primitive)
+        self._match: dict[int, list[list[int]]] = {}
+        self._stops: dict[int, list[bool]] = {}
+        self._init: dict[int, list[bool]] = {}
+
+    def resolve(self, j: int, s: int) -> int:
+        """The primitive option ``j``'s policy takes in ``s``, or ``-1`` if a call cannot start."""
+        n_prim = self.n_prim
+        a = n_prim + j
+        seen = 0
+        while a >= n_prim:
+            o = self.opts[a - n_prim]
+            if not o.can_start(s) or seen > len(self.opts):
+                return -1
+            a = int(o.act(s))
+            seen += 1
+        return a
+
+    def match(self, s: int) -> list[list[int]]:
+        m = self._match.get(s)
+        if m is None:
+            m = [[] for _ in range(self.n_prim)]
+            for j in range(len(self.opts)):
+                a = self.resolve(j, s)
+                if a >= 0:
+                    m[a].append(j)
+            self._match[s] = m
+        return m
+
+    def stops(self, s: int) -> list[bool]:
+        v = self._stops.get(s)
+        if v is None:
+            v = [o.terminates(s) or not o.can_start(s) for o in self.opts]
+            self._stops[s] = v
+        return v
+
+    def can_start(self, s: int) -> list[bool]:
+        v = self._init.get(s)
+        if v is None:
+            v = [o.can_start(s) for o in self.opts]
+            self._init[s] = v
+        return v
+
+
 class OptionQLearning:
     """Tabular SMDP Q-learning over primitives and options (Sutton, Precup & Singh 1999).
 
@@ -66,8 +137,43 @@ class OptionQLearning:
 
     where ``r~ = sum_i gamma^i r_i`` and ``k`` come from the env (``info["option_steps"]`` and
     ``info["option_discount"]`` of an :class:`~smile_sb3.OptionsWrapper`; a plain env counts as
-    ``k = 1``). Exploration is epsilon-greedy over the available actions (``action_masks()``);
-    greedy ties are broken uniformly at random. Defaults are the paper's Playworld parameters.
+    ``k = 1``). Exploration is epsilon-greedy over the available actions (``action_masks()``).
+    The rates' defaults are the paper's Playworld parameters.
+
+    Three mechanisms from the options framework (``docs``: LEARNERS.md), in any combination;
+    with all three off (``interrupt=False, intra_option=False, tie_break="random"``) this is the
+    paper's learner, SMDP Q-learning with random ties:
+
+    - ``interrupt`` (Sutton, Precup & Singh 1999, section 5): after every primitive step of a
+      running option ``o`` that has not terminated, ``o`` stops in the state ``s`` reached if
+      ``Q(s, o) < max_{a available at s} Q(s, a)`` (ties do not stop it), or if ``s`` lies outside
+      ``o``'s initiation set (``Q(s, o)`` is read as ``-inf`` there). The partial execution is
+      updated like any SMDP transition. The learner installs the hook with the
+      ``OptionsWrapper``'s ``set_interrupt`` (replacing, with a warning, a hook set before).
+    - ``intra_option`` (section 7; Macro-Q, McGovern & Sutton 1998): after an option's decision,
+      every primitive step ``(s, a, r, s')`` it took updates, in order, the primitive ``a``
+      (one-step Q-learning) and then every option that can start in ``s`` and whose policy,
+      resolved at ``s`` through the options it calls, takes ``a`` there: target
+      ``r + gamma U`` with ``U = Q(s', o)`` if ``o`` continues in ``s'`` and
+      ``max_{a'} Q(s', a')`` if it terminates there or cannot start there; ``r`` alone at the
+      episode's end. The SMDP update of the decision comes last. The learner switches the
+      wrapper's ``record_primitives`` on; rewards are those of the env inside the wrapper
+      (:class:`~smile_sb3.SubgoalRewardWrapper` rewrites them).
+    - ``tie_break``: how the greedy choice picks among tied values: ``"random"`` (uniformly),
+      ``"primitives"`` (uniformly among the tied primitives if there is one, otherwise among the
+      tied options) or ``"first"`` (the lowest action id; deterministic, for tests).
+
+    No option is ever started, valued or bootstrapped in a state outside its initiation set.
+
+    Attributes:
+        episode_lengths: primitive steps of each finished episode.
+        episode_decisions: decisions (env steps) of each finished episode.
+        episode_returns: undiscounted return of each finished episode, the sum of the primitive
+            rewards (what SB3's ``Monitor`` counts and ``rollout/ep_rew_mean`` logs): the
+            reward of one-step decisions and ``info["option_reward_sum"]`` of option decisions
+            (the decision's reward where the env does not report it).
+        episode_discounted_returns: ``sum_t gamma^t r_t`` over the primitive steps of each
+            finished episode (logged as ``rollout/ep_disc_rew_mean``).
 
     Args:
         env: a Gymnasium env with a discrete observation space and a ``Discrete`` action space
@@ -80,6 +186,10 @@ class OptionQLearning:
         verbose: 0 silent, 1 logs to stdout.
         tensorboard_log: folder for TensorBoard logs (``None``: none).
         stats_window_size: number of episodes in the rolling means that are logged.
+        interrupt: interrupt options whose value falls below the best available action's.
+        intra_option: learn from the primitive steps inside options (Macro-Q and intra-option
+            Q-learning).
+        tie_break: ``"random"``, ``"primitives"`` or ``"first"`` (see above).
 
     Example:
         >>> import gymnasium as gym
@@ -87,6 +197,8 @@ class OptionQLearning:
         >>> model = model.learn(total_timesteps=2_000)
         >>> model.q_table.shape
         (16, 4)
+        >>> model.episode_returns[-1] in (0.0, 1.0)   # undiscounted: FrozenLake pays 1 or 0
+        True
     """
 
     def __init__(
@@ -100,6 +212,9 @@ class OptionQLearning:
         verbose: int = 0,
         tensorboard_log: str | None = None,
         stats_window_size: int = 100,
+        interrupt: bool = False,
+        intra_option: bool = False,
+        tie_break: str = "random",
     ) -> None:
         if not isinstance(env, gym.Env):
             raise TypeError(f"env must be a gymnasium.Env (not a VecEnv), got {type(env).__name__}")
@@ -115,6 +230,9 @@ class OptionQLearning:
         self.verbose = int(verbose)
         self.tensorboard_log = tensorboard_log
         self.stats_window_size = int(stats_window_size)
+        self.interrupt = _check_bool(interrupt, "interrupt")
+        self.intra_option = _check_bool(intra_option, "intra_option")
+        self.tie_break = _check_tie_break(tie_break)
         self.env = env
         self.indexer = shared_indexer(env)
         try:
@@ -137,15 +255,68 @@ class OptionQLearning:
         self.num_episodes = 0
         self.episode_lengths: list[int] = []
         self.episode_returns: list[float] = []
+        self.episode_discounted_returns: list[float] = []
         self.episode_decisions: list[int] = []
         self._obs: Any = None
-        self._episode: tuple[int, int, float, float] = (0, 0, 0.0, 1.0)
+        self._episode: tuple[int, int, float, float, float] = (0, 0, 0.0, 0.0, 1.0)
         self._seeded = False
         self._logger: Logger | None = None
         self._vec_env: VecEnv | None = None
         self._avail: list[list[int]] | None = None
         self._mask_fn: Any = None
         self._setup_masks()
+        self._n_prim = self.n_actions
+        self._tables: _OptionTables | None = None
+        try:
+            opts = env.get_wrapper_attr("options")
+        except AttributeError:
+            opts = None
+        if opts is not None and len(opts) > 0:
+            self._n_prim = int(opts.n_primitive)
+            self._tables = _OptionTables(opts, self._n_prim)
+        self._install_hooks()
+
+    def _install_hooks(self) -> None:
+        """Give the wrapper this learner's interrupt hook / switch record_primitives on."""
+        if self._tables is None:
+            return  # no options: nothing to interrupt or to learn from inside options
+        if self.interrupt:
+            current = self.env.get_wrapper_attr("interrupt")
+            hook = self._interrupt_hook
+            if current != hook:
+                if current is not None:
+                    warnings.warn(
+                        f"OptionQLearning(interrupt=True) replaces the env's interrupt hook "
+                        f"{current!r} with its own (Q-value interruption)",
+                        stacklevel=3,
+                    )
+                self.env.get_wrapper_attr("set_interrupt")(hook)
+        if self.intra_option and not self.env.get_wrapper_attr("record_primitives"):
+            self.env.get_wrapper_attr("set_record_primitives")(True)
+
+    def _interrupt_hook(self, obs: Any, option_id: int, steps_so_far: int) -> bool:
+        """Sutton, Precup & Singh's rule: stop option ``option_id`` where it is not the best."""
+        s = self.indexer.index(obs)
+        tables = self._tables
+        assert tables is not None
+        if not tables.can_start(s)[option_id]:
+            return True  # Q(s, o) = -inf outside the initiation set
+        self._grow(s)
+        row = self._q[s]
+        v = row[self._n_prim + option_id]
+        for b in self._actions(s):
+            if row[b] > v:
+                return True
+        return False
+
+    def _actions(self, s: int) -> list[int]:
+        if self._avail is not None:
+            return self._avail[s]
+        if self._tables is not None:
+            init = self._tables.can_start(s)
+            n_prim = self._n_prim
+            return list(range(n_prim)) + [n_prim + j for j, ok in enumerate(init) if ok]
+        return list(range(self.n_actions))
 
     # --- masks ---------------------------------------------------------------------------
     def _setup_masks(self) -> None:
@@ -291,23 +462,30 @@ class OptionQLearning:
         eps = self.exploration_rate
         gamma = self.gamma
         u = self._u
+        n_prim = self._n_prim
+        tie = self.tie_break
+        tie_prims = tie == "primitives"
+        tie_first = tie == "first"
+        intra = self.intra_option and self._tables is not None
+        self._install_hooks()
         ep_len_window: deque[int] = deque(maxlen=self.stats_window_size)
         ep_ret_window: deque[float] = deque(maxlen=self.stats_window_size)
+        ep_disc_window: deque[float] = deque(maxlen=self.stats_window_size)
         t0 = time.perf_counter()
         prim0 = self.num_primitive_steps
         episodes_here = 0
         if self._obs is None:
             s = self._reset()
-            self._episode = (0, 0, 0.0, 1.0)
+            self._episode = (0, 0, 0.0, 0.0, 1.0)
         else:
             s = self.indexer.index(self._obs)
             self._grow(s)
             Q = self._q
-        ep_len, ep_dec, ep_ret, ep_disc = self._episode
+        ep_len, ep_dec, ep_ret, ep_dret, ep_disc = self._episode
         n = self.num_timesteps
         prim = self.num_primitive_steps
         while n < total:
-            # ----- choose (epsilon-greedy over available actions, random tie-breaking)
+            # ----- choose (epsilon-greedy over available actions; greedy ties per tie_break)
             if avail_tab is not None:
                 acts = avail_tab[s]
             elif self._mask_fn is not None:
@@ -332,7 +510,12 @@ class OptionQLearning:
                         ties = [b]
                     elif v == best:
                         ties.append(b)
-                a = ties[0] if len(ties) == 1 else ties[int(y * len(ties))]
+                if len(ties) == 1 or tie_first:
+                    a = ties[0]
+                else:
+                    if tie_prims and ties[0] < n_prim:  # acts ascend: primitives come first
+                        ties = [b for b in ties if b < n_prim]
+                    a = ties[0] if len(ties) == 1 else ties[int(y * len(ties))]
             # ----- act
             obs, r, term, trunc, info = env.step(a)
             s2 = index(obs)
@@ -344,7 +527,10 @@ class OptionQLearning:
             if disc is None:
                 disc = gamma**k
             r = float(r)
-            # ----- update (Eq. 3)
+            # ----- intra-option updates (Macro-Q + intra-option Q-learning), step by step
+            if intra and a >= n_prim:
+                self._intra_option_updates(info.get("primitive_transitions") or ())
+            # ----- SMDP update (Eq. 3)
             if term:
                 target = r
             else:
@@ -362,23 +548,26 @@ class OptionQLearning:
             prim += k
             ep_len += k
             ep_dec += 1
-            ep_ret += ep_disc * r
+            ep_ret += info.get("option_reward_sum", r) if k != 1 else r
+            ep_dret += ep_disc * r
             ep_disc *= disc
             done = term or trunc
             if done:
                 self.episode_lengths.append(ep_len)
                 self.episode_returns.append(ep_ret)
+                self.episode_discounted_returns.append(ep_dret)
                 self.episode_decisions.append(ep_dec)
                 ep_len_window.append(ep_len)
                 ep_ret_window.append(ep_ret)
+                ep_disc_window.append(ep_dret)
                 self.num_episodes += 1
                 episodes_here += 1
                 ep_len = ep_dec = 0
-                ep_ret = 0.0
+                ep_ret = ep_dret = 0.0
                 ep_disc = 1.0
                 if log_interval > 0 and self.num_episodes % log_interval == 0:
                     self.num_timesteps, self.num_primitive_steps = n, prim
-                    self._dump_logs(ep_len_window, ep_ret_window, t0, prim0)
+                    self._dump_logs(ep_len_window, ep_ret_window, ep_disc_window, t0, prim0)
             if cb is not None:
                 self.num_timesteps = n
                 self.num_primitive_steps = prim
@@ -405,13 +594,52 @@ class OptionQLearning:
                 s = s2
         self.num_timesteps = n
         self.num_primitive_steps = prim
-        self._episode = (ep_len, ep_dec, ep_ret, ep_disc)
+        self._episode = (ep_len, ep_dec, ep_ret, ep_dret, ep_disc)
 
-    def _dump_logs(self, lens: deque[int], rets: deque[float], t0: float, prim0: int) -> None:
+    def _intra_option_updates(self, transitions: Any) -> None:
+        """The spec's order: step by step; per step the primitive, then options by index."""
+        tables = self._tables
+        assert tables is not None
+        Q = self._q
+        lr = self.learning_rate
+        gamma = self.gamma
+        n_prim = self._n_prim
+        actions = self._actions
+        grow = self.indexer.growing
+        for st, at, rt, st1, term_t, _running in transitions:
+            if grow:
+                self._grow(max(st, st1))
+                Q = self._q
+            qs = Q[st]
+            row1 = Q[st1]
+            if term_t:
+                qs[at] += lr * (rt - qs[at])
+            else:
+                nxt = actions(st1)
+                qs[at] += lr * (rt + gamma * max([row1[b] for b in nxt]) - qs[at])
+            matching = tables.match(st)[at]
+            if not matching:
+                continue
+            stops = tables.stops(st1)
+            for j in matching:
+                col = n_prim + j
+                if term_t:
+                    target = rt
+                elif stops[j]:
+                    nxt = actions(st1)
+                    target = rt + gamma * max([row1[b] for b in nxt])
+                else:
+                    target = rt + gamma * row1[col]
+                qs[col] += lr * (target - qs[col])
+
+    def _dump_logs(
+        self, lens: deque[int], rets: deque[float], drets: deque[float], t0: float, prim0: int
+    ) -> None:
         dt = max(time.perf_counter() - t0, 1e-9)
         lg = self.logger
         lg.record("rollout/ep_len_mean", float(np.mean(lens)) if lens else 0.0)
         lg.record("rollout/ep_rew_mean", float(np.mean(rets)) if rets else 0.0)
+        lg.record("rollout/ep_disc_rew_mean", float(np.mean(drets)) if drets else 0.0)
         lg.record("time/episodes", self.num_episodes, exclude="tensorboard")
         lg.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
         lg.record("time/primitive_steps", self.num_primitive_steps)
@@ -430,6 +658,9 @@ class OptionQLearning:
         action_masks: np.ndarray | None = None,
     ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
         """Greedy (or epsilon-greedy) actions; accepts one observation or a VecEnv batch.
+
+        Greedy ties go to the lowest action id (with ``tie_break="primitives"``: the lowest
+        tied primitive, if a primitive is tied).
 
         Masks come from ``action_masks`` when given, else from the training env's initiation
         sets (a fixed table), so SB3's ``evaluate_policy`` picks only available options.
@@ -450,7 +681,12 @@ class OptionQLearning:
                 out.append(acts[int(self.rng.integers(len(acts)))])
                 continue
             row = np.asarray(self._q[s])[acts]
-            out.append(acts[int(np.argmax(row))])
+            best = np.flatnonzero(row == row.max())
+            if self.tie_break == "primitives":
+                prims = [i for i in best.tolist() if acts[i] < self._n_prim]
+                out.append(acts[prims[0] if prims else int(best[0])])
+            else:
+                out.append(acts[int(best[0])])
         acts_arr = np.asarray(out, dtype=np.int64)
         return (acts_arr if batched else acts_arr.reshape(())), state
 
@@ -485,6 +721,9 @@ class OptionQLearning:
             "num_episodes": self.num_episodes,
             "n_actions": self.n_actions,
             "indexer": self.indexer.signature(),
+            "interrupt": self.interrupt,
+            "intra_option": self.intra_option,
+            "tie_break": self.tie_break,
         }
 
     def save(self, path: str | os.PathLike[str]) -> Path:
@@ -506,7 +745,12 @@ class OptionQLearning:
     def load(
         cls, path: str | os.PathLike[str], env: gym.Env[Any, Any] | None = None, **kwargs: Any
     ) -> OptionQLearning:
-        """Load a saved model; ``env`` (required to keep learning) must match its spaces."""
+        """Load a saved model; ``env`` (required to keep learning) must match its spaces.
+
+        ``interrupt``, ``intra_option`` and ``tie_break`` come back as saved (files written
+        before they existed load as ``False``, ``False``, ``"random"``); ``kwargs`` override
+        any saved hyperparameter.
+        """
         p = resolve_path(path, for_writing=False)
         if not p.exists():
             raise FileNotFoundError(f"model file not found: {path}")
@@ -528,6 +772,10 @@ class OptionQLearning:
         params = {
             k: data[k] for k in ("learning_rate", "exploration_rate", "gamma", "initial_q", "seed")
         }
+        # files saved before these flags existed were learned by the paper's learner
+        params["interrupt"] = data.get("interrupt", False)
+        params["intra_option"] = data.get("intra_option", False)
+        params["tie_break"] = data.get("tie_break", "random")
         params.update(kwargs)
         model = cls(env, **params)
         if model.indexer.growing:

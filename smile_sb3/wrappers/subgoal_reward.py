@@ -21,7 +21,9 @@ class SubgoalRewardWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordCons
     :class:`~smile_sb3.OptionsWrapper`, a transition of ``k`` primitive steps that arrives at the
     subgoal gets the intrinsic reward discounted by ``gamma ** (k - 1)`` (it is the reward of
     its last primitive step), and options are interrupted on arrival at the subgoal, so the
-    arrival is never skipped over.
+    arrival is never skipped over. ``info["option_reward_sum"]`` and the rewards of
+    ``info["primitive_transitions"]`` (see :class:`~smile_sb3.OptionsWrapper`) are rewritten the
+    same way (undiscounted).
 
     Args:
         env: the env, usually an ``OptionsWrapper``; observations must be discrete.
@@ -107,4 +109,18 @@ class SubgoalRewardWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordCons
         info["reward_extrinsic"] = r_ext
         info["reward_intrinsic"] = r_int
         info["subgoal_reached"] = bool(hit)
-        return obs, self.extrinsic_weight * r_ext + r_int, bool(terminated), bool(truncated), info
+        w = self.extrinsic_weight
+        if "option_reward_sum" in info:  # undiscounted, like the returned reward
+            info["option_reward_sum"] = w * float(info["option_reward_sum"]) + (
+                self.intrinsic_reward if hit else 0.0
+            )
+        steps = info.get("primitive_transitions")
+        if steps:  # the rewards intra-option learners see
+            sg = self.subgoal
+            info["primitive_transitions"] = [
+                t._replace(
+                    reward=w * t.reward + (self.intrinsic_reward if t.next_state == sg else 0.0)
+                )
+                for t in steps
+            ]
+        return obs, w * r_ext + r_int, bool(terminated), bool(truncated), info
