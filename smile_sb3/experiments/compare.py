@@ -109,6 +109,8 @@ class CompareConfig:
     """episodes of one skill acquisition (SMILe's default), in both worlds"""
     four_room_kwargs: dict[str, Any] = dataclasses.field(default_factory=dict)
     """other FourRoomConfig fields, e.g. {"failure_prob": 0.1}"""
+    playworld_kwargs: dict[str, Any] = dataclasses.field(default_factory=dict)
+    """other PlayworldConfig fields, e.g. {"max_skills": 4}"""
     diffusion: bool = True
     """compute the exact diffusion time of every option set"""
     figures: bool = True
@@ -145,8 +147,9 @@ class CompareConfig:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
-        if not isinstance(self.four_room_kwargs, dict):
-            raise ValueError(f"four_room_kwargs must be a dict, got {self.four_room_kwargs!r}")
+        for name in ("four_room_kwargs", "playworld_kwargs"):
+            if not isinstance(getattr(self, name), dict):
+                raise ValueError(f"{name} must be a dict, got {getattr(self, name)!r}")
         check_jobs(self.jobs)
         for m in self.map_list():
             self.four_room(m, self.learner_list()[0]).validate()  # a bad map or field
@@ -433,16 +436,21 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
         pw_tasks = []
         for learner in learners:
             for r in pw_rules:
-                pcfg = pw.PlayworldConfig(
-                    seeds=cfg.seeds,
-                    base_seed=cfg.seed,
-                    task_episodes=cfg.playworld_task_episodes,
-                    babbling_episodes=cfg.babbling_episodes,
-                    acquisition_episodes=cfg.acquisition_episodes,
-                    subgoal_rule=r,
-                    progress=False,
+                kw: dict[str, Any] = {
+                    "seeds": cfg.seeds,
+                    "base_seed": cfg.seed,
+                    "task_episodes": cfg.playworld_task_episodes,
+                    "babbling_episodes": cfg.babbling_episodes,
+                    "acquisition_episodes": cfg.acquisition_episodes,
+                    "progress": False,
+                    **cfg.playworld_kwargs,
+                    "subgoal_rule": r,
                     **LEARNER_PRESETS[learner],
-                )
+                }
+                if "tasks" in kw:
+                    kw["tasks"] = tuple(kw["tasks"])
+                pcfg = pw.PlayworldConfig(**kw)
+                pcfg.validate()
                 pw_tasks += [(pcfg, i) for i in range(cfg.seeds)]
         runs = run_tasks(
             _playworld_task, pw_tasks, jobs, desc="playworld", progress=cfg.progress, chunksize=1
