@@ -48,7 +48,7 @@ def test_tables_and_files(tiny_run: tuple[dict, Path]) -> None:
 
 def test_summary_numbers_follow_from_the_totals(tiny_run: tuple[dict, Path]) -> None:
     res, _ = tiny_run
-    for learner, r in res["four_room"]["10x10"].items():
+    for r in res["four_room"]["10x10"].values():
         q = np.asarray(r["totals"]["q_learning"], float)
         for rule in ("smile", "betweenness", "hallways"):
             t = np.asarray(r["totals"][rule], float)
