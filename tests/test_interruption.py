@@ -143,3 +143,82 @@ def test_env_checker_with_hook_and_record() -> None:
 
     check_env(chain([right(5)], interrupt=lambda o, j, k: False, record_primitives=True),
               skip_render_check=True)
+
+
+# --- the learner: OptionQLearning(interrupt=True) ----------------------------------------------
+def test_learner_interrupts_where_another_action_is_worth_more() -> None:
+    from smile_sb3 import OptionQLearning
+
+    w = chain([right(5)])
+    model = OptionQLearning(w, learning_rate=1.0, exploration_rate=0.0, gamma=0.5, seed=0,
+                            interrupt=True, tie_break="first")
+    assert w.interrupt == model._interrupt_hook
+    q = np.zeros((6, 3))
+    q[0, 2] = 10.0  # start the option in 0
+    q[1] = [0.0, 0.0, 0.0]  # a tie at 1: no interruption
+    q[2] = [1.0, 0.0, 0.0]  # Q(2, o) = 0 < 1 = Q(2, left): interrupted on arrival in 2
+    model.q_table = q
+    infos: list[dict] = []
+    model.learn(1, callback=lambda lo, gl: infos.append(lo["infos"][0]) or True)
+    assert infos[0]["option_stop"] == "interrupt" and infos[0]["option_steps"] == 2
+    assert model.num_primitive_steps == 2
+    # partial SMDP transition: R = 1 + 0.5 * 2, discount 0.5**2, bootstrap max Q(2, .) = 1
+    assert model.q_table[0, 2] == pytest.approx(1.0 + 0.5 * 2.0 + 0.25 * 1.0)
+
+
+def test_learner_interrupts_outside_the_initiation_set() -> None:
+    from smile_sb3 import OptionQLearning
+
+    init = np.array([True, True, False, False, False, False])
+    opt = Option(np.ones(6, dtype=np.int64), subgoal=5, initiation=init, n_actions=2)
+    w = chain([opt])
+    model = OptionQLearning(w, learning_rate=1.0, exploration_rate=0.0, gamma=0.5, seed=0,
+                            interrupt=True)
+    q = np.zeros((6, 3))
+    q[0, 2] = 10.0
+    q[2, 2] = 50.0  # never read: the option cannot start in 2, its value there is -inf
+    model.q_table = q
+    model.learn(1)
+    assert model.num_primitive_steps == 2  # stopped in 2, the first state outside I
+    assert model.q_table[2, 2] == 50.0
+    assert model.q_table[0, 2] == pytest.approx(1.0 + 0.5 * 2.0 + 0.25 * 0.0)
+
+
+def test_learner_without_interrupt_runs_options_to_the_end() -> None:
+    from smile_sb3 import OptionQLearning
+
+    w = chain([right(5)])
+    model = OptionQLearning(w, learning_rate=1.0, exploration_rate=0.0, gamma=0.5, seed=0)
+    q = np.zeros((6, 3))
+    q[0, 2] = 10.0
+    q[2] = [1.0, 0.0, 0.0]
+    model.q_table = q
+    model.learn(1)
+    assert model.num_primitive_steps == 5 and w.interrupt is None
+
+
+def test_learner_replaces_a_user_hook_with_a_warning_and_keeps_it_otherwise() -> None:
+    from smile_sb3 import OptionQLearning
+
+    def mine(obs, j, k):
+        return False
+
+    w = chain([right(5)], interrupt=mine)
+    OptionQLearning(w, gamma=0.5, seed=0)
+    assert w.interrupt is mine
+    with pytest.warns(UserWarning, match="replaces the env's interrupt hook"):
+        model = OptionQLearning(w, gamma=0.5, seed=0, interrupt=True)
+    assert w.interrupt == model._interrupt_hook
+
+
+def test_subgoal_reward_wrapper_rewrites_the_reward_sum_and_the_record() -> None:
+    from smile_sb3 import SubgoalRewardWrapper
+
+    w = SubgoalRewardWrapper(chain([right(5)], record_primitives=True), subgoal=2,
+                             intrinsic_reward=10.0, extrinsic_weight=0.5)
+    w.reset(seed=0)
+    _, r, term, _, info = w.step(2)  # interrupted on arrival in the subgoal 2
+    assert term and info["option_steps"] == 2
+    assert r == pytest.approx(0.5 * (1.0 + 0.5 * 2.0) + 10.0 * 0.5)
+    assert info["option_reward_sum"] == pytest.approx(0.5 * 3.0 + 10.0)
+    assert [t.reward for t in info["primitive_transitions"]] == [0.5, 1.0 + 10.0]
