@@ -82,12 +82,18 @@ class _OptionTables:
     bootstrapped there); ``can_start(s)[j]``: ``s`` is in option ``j``'s initiation set.
     """
 
-    def __init__(self, options: Any, n_primitive: int) -> None:
+    def __init__(self, options: Any, n_primitive: int, n_states: int | None = None) -> None:
         self.opts = list(options)
         self.n_prim = int(n_primitive)
         self._match: dict[int, list[list[int]]] = {}
         self._stops: dict[int, list[bool]] = {}
         self._init: dict[int, list[bool]] = {}
+        #: for a fixed state space, the tables as lists (the fast path)
+        self.match_list: list[list[list[int]]] | None = None
+        self.stops_list: list[list[bool]] | None = None
+        if n_states is not None:
+            self.match_list = [self.match(s) for s in range(n_states)]
+            self.stops_list = [self.stops(s) for s in range(n_states)]
 
     def resolve(self, j: int, s: int) -> int:
         """The primitive option ``j``'s policy takes in ``s``, or ``-1`` if a call cannot start."""
@@ -263,6 +269,7 @@ class OptionQLearning:
         self._logger: Logger | None = None
         self._vec_env: VecEnv | None = None
         self._avail: list[list[int]] | None = None
+        self._avail_mask: list[list[bool]] | None = None
         self._mask_fn: Any = None
         self._setup_masks()
         self._n_prim = self.n_actions
@@ -273,7 +280,8 @@ class OptionQLearning:
             opts = None
         if opts is not None and len(opts) > 0:
             self._n_prim = int(opts.n_primitive)
-            self._tables = _OptionTables(opts, self._n_prim)
+            fixed = None if self.indexer.growing else self.indexer.n_states
+            self._tables = _OptionTables(opts, self._n_prim, fixed)
         self._install_hooks()
 
     def _install_hooks(self) -> None:
@@ -297,14 +305,22 @@ class OptionQLearning:
     def _interrupt_hook(self, obs: Any, option_id: int, steps_so_far: int) -> bool:
         """Sutton, Precup & Singh's rule: stop option ``option_id`` where it is not the best."""
         s = self.indexer.index(obs)
-        tables = self._tables
-        assert tables is not None
-        if not tables.can_start(s)[option_id]:
-            return True  # Q(s, o) = -inf outside the initiation set
-        self._grow(s)
+        col = self._n_prim + option_id
+        avail = self._avail
+        if avail is not None:
+            if not self._avail_mask[s][col]:  # type: ignore[index]
+                return True  # Q(s, o) = -inf outside the initiation set
+            acts = avail[s]
+        else:
+            tables = self._tables
+            assert tables is not None
+            if not tables.can_start(s)[option_id]:
+                return True
+            self._grow(s)
+            acts = self._actions(s)
         row = self._q[s]
-        v = row[self._n_prim + option_id]
-        for b in self._actions(s):
+        v = row[col]
+        for b in acts:
             if row[b] > v:
                 return True
         return False
@@ -327,6 +343,7 @@ class OptionQLearning:
         table = table_fn() if callable(table_fn) else None
         if table is not None:
             self._avail = [np.flatnonzero(row).tolist() for row in table]
+            self._avail_mask = table.tolist()
             self._mask_fn = None
             return
         self._avail = None
@@ -604,30 +621,37 @@ class OptionQLearning:
         lr = self.learning_rate
         gamma = self.gamma
         n_prim = self._n_prim
+        avail = self._avail
         actions = self._actions
+        match_list = tables.match_list
+        stops_list = tables.stops_list
         grow = self.indexer.growing
         for st, at, rt, st1, term_t, _running in transitions:
             if grow:
                 self._grow(max(st, st1))
                 Q = self._q
             qs = Q[st]
-            row1 = Q[st1]
+            matching = match_list[st][at] if match_list is not None else tables.match(st)[at]
             if term_t:
                 qs[at] += lr * (rt - qs[at])
-            else:
-                nxt = actions(st1)
-                qs[at] += lr * (rt + gamma * max([row1[b] for b in nxt]) - qs[at])
-            matching = tables.match(st)[at]
+                for j in matching:
+                    col = n_prim + j
+                    qs[col] += lr * (rt - qs[col])
+                continue
+            row1 = Q[st1]
+            nxt = avail[st1] if avail is not None else actions(st1)
+            m1 = max([row1[b] for b in nxt])
+            qs[at] += lr * (rt + gamma * m1 - qs[at])
             if not matching:
                 continue
-            stops = tables.stops(st1)
+            same = st == st1  # then every update changes row1: re-read the max
+            stops = stops_list[st1] if stops_list is not None else tables.stops(st1)
             for j in matching:
                 col = n_prim + j
-                if term_t:
-                    target = rt
-                elif stops[j]:
-                    nxt = actions(st1)
-                    target = rt + gamma * max([row1[b] for b in nxt])
+                if stops[j]:  # o ends in st1 (or cannot go on there): bootstrap the max
+                    if same:
+                        m1 = max([row1[b] for b in nxt])
+                    target = rt + gamma * m1
                 else:
                     target = rt + gamma * row1[col]
                 qs[col] += lr * (target - qs[col])

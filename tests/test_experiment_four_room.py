@@ -283,3 +283,24 @@ def test_uniform_acquisition_start_keeps_subgoals_and_spreads_initiation() -> No
     assert uni["subgoals"] == base["subgoals"] and uni["options"] != base["options"]
     with pytest.raises(ValueError, match="acquisition_start"):
         FourRoomConfig(acquisition_start="corner").validate()
+
+
+@pytest.mark.filterwarnings("ignore:SMILe. the interest function is flat")  # tiny budgets
+def test_task_learner_flags_reach_the_tasks_not_the_development(tmp_path: Path) -> None:
+    args = [*TINY, "--goals", "4", "--density-runs", "1", "--no-figures", "--no-diffusion",
+            "--no-progress"]  # fmt: skip
+    flags = ["--interrupt", "--intra-option", "--tie-break", "primitives"]
+    assert main(["reproduce", "four-room", *args, *flags, "--out", str(tmp_path / "f")]) == 0
+    assert main(["reproduce", "four-room", *args, *flags, "--paper-literal",
+                 "--out", str(tmp_path / "p")]) == 0  # fmt: skip
+    f = json.loads((tmp_path / "f" / "results.json").read_text())
+    p = json.loads((tmp_path / "p" / "results.json").read_text())
+    cfg = f["config"]
+    assert (cfg["interrupt"], cfg["intra_option"], cfg["tie_break"]) == (True, True, "primitives")
+    assert cfg["paper_literal"] is False and p["config"]["paper_literal"] is True
+    assert f["development"] == p["development"]  # the same options
+    assert f["totals"]["smile"] != p["totals"]["smile"]  # learned differently
+    with pytest.raises(ValueError, match="tie_break must be one of"):
+        FourRoomConfig(tie_break="options").validate()
+    with pytest.raises(SystemExit):
+        main(["reproduce", "four-room", "--tie-break", "options"])

@@ -175,3 +175,42 @@ def test_learned_rule_uses_core_termination(tiny_runs: tuple[Path, Path]) -> Non
     for o in opts:
         assert o.termination is not None
         assert not (o.initiation & o.termination).any()
+
+
+def test_task_learner_flags_reach_stage_two_only(
+    tiny_runs: tuple[Path, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import smile_sb3.experiments.playworld as pw
+    import smile_sb3.smile as sm
+    from smile_sb3 import OptionQLearning
+
+    made: dict[str, list[tuple]] = {"stage_two": [], "development": []}
+
+    def recorder(where: str):
+        class Recording(OptionQLearning):
+            def __init__(self, *a, **kw):
+                super().__init__(*a, **kw)
+                made[where].append((self.interrupt, self.intra_option, self.tie_break))
+
+        return Recording
+
+    monkeypatch.setattr(pw, "OptionQLearning", recorder("stage_two"))
+    monkeypatch.setattr(sm, "OptionQLearning", recorder("development"))
+    out = tmp_path / "flags"
+    args = [*TINY, "--seeds", "1", "--interrupt", "--intra-option", "--tie-break", "first"]
+    assert main(["reproduce", "playworld", *args, "--jobs", "1", "--out", str(out)]) == 0
+    r = json.loads((out / "results.json").read_text())
+    cfg = r["config"]
+    assert (cfg["interrupt"], cfg["intra_option"], cfg["tie_break"]) == (True, True, "first")
+    assert cfg["paper_literal"] is False
+    assert made["stage_two"] == [(True, True, "first")] * 2  # Q-learning and SMILe learners
+    assert made["development"] and set(made["development"]) == {(False, False, "random")}
+    # the development (stage one) is the same as without the flags
+    seed0 = tiny_runs[0] / "seed_0" / "options.zip"
+    assert (out / "seed_0" / "options.zip").read_bytes() == seed0.read_bytes()
+    made["stage_two"].clear()
+    assert main(["reproduce", "playworld", *args, "--paper-literal", "--jobs", "1",
+                 "--out", str(tmp_path / "p")]) == 0  # fmt: skip
+    assert made["stage_two"] == [(False, False, "random")] * 2
+    with pytest.raises(ValueError, match="tie_break"):
+        PlayworldConfig(tie_break="x").validate()

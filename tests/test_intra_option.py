@@ -229,3 +229,23 @@ def test_episode_returns_are_undiscounted(tmp_path: Path) -> None:
     plain.learn(10, max_episodes=1)
     assert plain.episode_returns == [6.0] and plain.episode_decisions == [3]
     assert plain.episode_discounted_returns == [pytest.approx(2.75)]
+
+
+def test_intra_option_targets_at_the_episode_end_do_not_bootstrap() -> None:
+    env = ChainEnv(rewards=[0.0, 1.0, 2.0, 3.0, 4.0, 5.0], terminal=2)
+    o = Option(np.ones(6, dtype=np.int64), subgoal=4, n_actions=2)
+    w = OptionsWrapper(env, OptionSet(2, 6, options=[o]), gamma=0.5)
+    model = OptionQLearning(w, learning_rate=0.5, exploration_rate=0.0, gamma=0.5, seed=0,
+                            intra_option=True, tie_break="first")
+    q = np.zeros((6, 3))
+    q[0, 2] = 1.0
+    q[2] = [5.0, 5.0, 5.0]  # the terminal state's values: never bootstrapped
+    model.q_table = q
+    model.learn(1)
+    expected = q.copy()
+    expected[0, 1] = 0.5 * 1  # (0, right, 1, 1): Q(1, .) = 0
+    expected[0, 2] = 1.0 + 0.5 * (1 + 0.5 * 0.0 - 1.0)  # o continues in 1
+    expected[1, 1] = 0.5 * 2  # (1, right, 2, 2, terminated): target 2
+    expected[1, 2] = 0.5 * 2
+    expected[0, 2] += 0.5 * (1 + 0.5 * 2 - expected[0, 2])  # SMDP, terminated: R only
+    np.testing.assert_allclose(model.q_table, expected, atol=1e-12)

@@ -41,6 +41,7 @@ __all__ = [
     "mean_first_passage_times",
     "option_models",
     "run_tasks",
+    "task_learner_kwargs",
     "task_seed",
 ]
 
@@ -85,6 +86,36 @@ def check_jobs(jobs: int) -> int:
     if jobs <= 0:
         return max(1, os.cpu_count() or 1)
     return int(jobs)
+
+
+def task_learner_kwargs(cfg: Any) -> dict[str, Any]:
+    """``OptionQLearning`` keyword arguments of an experiment's task learners.
+
+    Reads the config's ``interrupt``, ``intra_option``, ``tie_break`` and ``paper_literal``
+    fields (``paper_literal=True`` gives the paper's SMDP Q-learning with random ties, whatever
+    the other three say) and raises ``ValueError`` naming a bad one.
+
+    Example:
+        >>> from types import SimpleNamespace as NS
+        >>> task_learner_kwargs(NS(interrupt=True, intra_option=True, tie_break="primitives",
+        ...                        paper_literal=True))
+        {'interrupt': False, 'intra_option': False, 'tie_break': 'random'}
+    """
+    from smile_sb3.tabular import TIE_BREAKS
+
+    for name in ("interrupt", "intra_option", "paper_literal"):
+        v = getattr(cfg, name)
+        if not isinstance(v, bool):
+            raise ValueError(f"{name} must be True or False, got {v!r}")
+    if cfg.tie_break not in TIE_BREAKS:
+        raise ValueError(f"tie_break must be one of {', '.join(TIE_BREAKS)}, got {cfg.tie_break!r}")
+    if cfg.paper_literal:
+        return {"interrupt": False, "intra_option": False, "tie_break": "random"}
+    return {
+        "interrupt": cfg.interrupt,
+        "intra_option": cfg.intra_option,
+        "tie_break": cfg.tie_break,
+    }
 
 
 def run_tasks(

@@ -51,11 +51,12 @@ from smile_sb3.experiments._common import (
     dataclass_from_args,
     diffusion_times,
     run_tasks,
+    task_learner_kwargs,
     task_seed,
 )
 from smile_sb3.options import OptionSet, atomic_write_bytes
 from smile_sb3.smile import SMILe
-from smile_sb3.tabular import OptionQLearning
+from smile_sb3.tabular import TIE_BREAKS, OptionQLearning
 from smile_sb3.wrappers.options_wrapper import OptionsWrapper
 
 __all__ = [
@@ -116,6 +117,14 @@ class FourRoomConfig:
     """alpha of the task learners (the paper's Playworld value)"""
     exploration_rate: float = 0.2
     """epsilon of the task learners (the paper's Playworld value)"""
+    interrupt: bool = False
+    """task learners: interrupt options where another action is worth more (Sutton et al. 5)"""
+    intra_option: bool = False
+    """task learners: learn from the primitive steps inside options (Macro-Q, intra-option)"""
+    tie_break: str = "random"
+    """task learners: greedy ties 'random', 'primitives' (primitives first) or 'first'"""
+    paper_literal: bool = False
+    """task learners: the paper's SMDP Q-learning with random ties (overrides the three above)"""
     gamma: float = 0.95
     """discount of the task learners and of option rewards (the paper's Playworld value)"""
     goal_set: str = "nonstart"
@@ -174,6 +183,7 @@ class FourRoomConfig:
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
         check_jobs(self.jobs)
+        task_learner_kwargs(self)
         if self.acquisition_start not in ("reset", "uniform"):
             raise ValueError(
                 f"acquisition_start must be 'reset' or 'uniform', got {self.acquisition_start!r}"
@@ -397,6 +407,7 @@ def learn_goal(
         exploration_rate=cfg.exploration_rate,
         gamma=cfg.gamma,
         seed=seed,
+        **task_learner_kwargs(cfg),
     )
     model.learn(2**62, max_episodes=cfg.episodes, log_interval=0)
     lengths = list(model.episode_lengths)
@@ -747,7 +758,7 @@ def add_cli(subparsers: Any) -> None:
         "goals), learn many random goals with Q-learning with primitives / random options / "
         "SMILe options, and write results.json, table.md and PNG figures to --out.",
     )
-    add_dataclass_args(p, FourRoomConfig)
+    add_dataclass_args(p, FourRoomConfig, overrides={"tie_break": {"choices": TIE_BREAKS}})
     p.set_defaults(func=_run_cli)
 
 

@@ -63,11 +63,12 @@ from smile_sb3.experiments._common import (
     check_jobs,
     dataclass_from_args,
     run_tasks,
+    task_learner_kwargs,
     task_seed,
 )
 from smile_sb3.options import Option, OptionSet, atomic_write_bytes
 from smile_sb3.smile import SMILe
-from smile_sb3.tabular import OptionQLearning
+from smile_sb3.tabular import TIE_BREAKS, OptionQLearning
 from smile_sb3.wrappers.options_wrapper import OptionsWrapper
 
 __all__ = ["PlayworldConfig", "add_cli", "run", "run_seed"]
@@ -143,6 +144,14 @@ class PlayworldConfig:
     """epsilon of both learners (paper)."""
     gamma: float = 0.95
     """Discount of both learners and of SMILe (paper)."""
+    interrupt: bool = False
+    """Stage-two learners: interrupt options where another action is worth more."""
+    intra_option: bool = False
+    """Stage-two learners: learn from the primitive steps inside options (Macro-Q)."""
+    tie_break: str = "random"
+    """Stage-two learners: greedy ties 'random', 'primitives' (primitives first) or 'first'."""
+    paper_literal: bool = False
+    """Stage-two learners: the paper's SMDP Q-learning with random ties (overrides the three)."""
     smooth: int = 50
     """Moving-average window (episodes) of Fig. 6, within each task."""
     fig5_phases: tuple[int, int] = (1, 5)
@@ -176,6 +185,7 @@ class PlayworldConfig:
         if len(self.fig5_phases) != 2 or min(self.fig5_phases) < 1:
             raise ValueError(f"fig5_phases must be two 1-based indices, got {self.fig5_phases!r}")
         check_jobs(self.jobs)
+        task_learner_kwargs(self)
 
 
 # --- stage one: development with an exact event / episode log ------------------------------------
@@ -304,6 +314,7 @@ def _stage_two(
         exploration_rate=cfg.exploration_rate,
         gamma=cfg.gamma,
         seed=seed,
+        **task_learner_kwargs(cfg),
     )
     set_task = env.get_wrapper_attr("set_task")
     for task in cfg.tasks:
@@ -988,6 +999,10 @@ def add_cli(subparsers: Any) -> None:
             "limited to the states where the option learned a value (default %(default)s)",
         },
     }
+    cli["interrupt"] = {}
+    cli["intra_option"] = {}
+    cli["tie_break"] = {"choices": TIE_BREAKS}
+    cli["paper_literal"] = {}
     add_dataclass_args(p, PlayworldConfig, only=cli, overrides=cli)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_run_cli)

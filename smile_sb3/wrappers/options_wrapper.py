@@ -52,6 +52,9 @@ class PrimitiveTransition(NamedTuple):
     options: tuple[int, ...]
 
 
+_new_transition = tuple.__new__  # builds a PrimitiveTransition without a Python-level call
+
+
 def _check_interrupt(fn: Any) -> InterruptFn | None:
     if fn is not None and not callable(fn):
         raise TypeError(
@@ -270,7 +273,7 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         self._info: dict[str, Any] = {}
         self._top: Any = None
         self._top_id = -1
-        self._stack: list[int] = []
+        self._stack: tuple[int, ...] = ()
         self._record: list[PrimitiveTransition] | None = None
 
     # --- public helpers ------------------------------------------------------------------
@@ -394,10 +397,8 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         self._top = self._opts[j]
         self._top_id = j
         self._record = [] if self.record_primitives else None
-        try:
-            reached = self._run_option(j)
-        finally:
-            self._stack.clear()
+        self._stack = ()
+        reached = self._run_option(j)
         info = self._info
         info["option_steps"] = self._k
         info["option_discount"] = self._disc
@@ -416,7 +417,7 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         s = self.state
         obs, r, term, trunc, info = self._inner_step(a)
         self._obs = obs
-        self._state = None
+        s2 = self._state = self.indexer.index(obs)
         r = float(r)
         info["option_steps"] = 1
         info["option_discount"] = self.gamma
@@ -424,7 +425,7 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         info["option_interrupted"] = False
         info["option_stop"] = "primitive"
         info["option_reward_sum"] = r
-        info["primitive_transitions"] = [PrimitiveTransition(s, a, r, self.state, bool(term), ())]
+        info["primitive_transitions"] = [PrimitiveTransition(s, a, r, s2, bool(term), ())]
         if term or trunc:
             info["action_mask"] = self._current_mask()
         return obs, r, bool(term), bool(trunc), info
@@ -444,38 +445,40 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         s0 = self._state
         obs, r, term, trunc, info = self.env.step(a)
         r = float(r)
-        self._ret += self._disc * r
+        disc = self._disc
+        self._ret += disc * r
         self._rsum += r
-        self._disc *= self.gamma
-        self._k += 1
+        self._disc = disc * self.gamma
+        k = self._k = self._k + 1
         self._obs = obs
         s = self._state = self.indexer.index(obs)
-        self._term = bool(term)
-        self._trunc = bool(trunc)
+        term = self._term = bool(term)
+        trunc = self._trunc = bool(trunc)
         self._info = info
         if self._record is not None:
             self._record.append(
-                PrimitiveTransition(s0, a, r, s, self._term, tuple(self._stack))  # type: ignore[arg-type]
+                _new_transition(PrimitiveTransition, (s0, a, r, s, term, self._stack))
             )
-        if self._term or self._trunc or s in self._interrupt:
+        if term or trunc or s in self._interrupt:
             self._stop = True
-        elif self.max_option_steps is not None and self._k >= self.max_option_steps:
+        elif self.max_option_steps is not None and k >= self.max_option_steps:
             self._stop = True
         elif (
             self.interrupt is not None
             and not self._top.terminates(s)
-            and self.interrupt(obs, self._top_id, self._k)
+            and self.interrupt(obs, self._top_id, k)
         ):
             self._stop = True
 
     def _run_option(self, j: int) -> bool:
         """Run option ``j`` until it terminates; return whether it reached its own subgoal."""
         opt = self._opts[j]
-        self._stack.append(j)
+        outer = self._stack
+        self._stack = (*outer, j)
         try:
             return self._run_loop(opt)
         finally:
-            self._stack.pop()
+            self._stack = outer
 
     def _run_loop(self, opt: Any) -> bool:
         n_prim = self.n_primitive
