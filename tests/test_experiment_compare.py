@@ -31,7 +31,7 @@ TINY = {
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path]:
     out = tmp_path_factory.mktemp("compare")
-    cfg = compare.CompareConfig(out=str(out), jobs=1, figures=True, **{**TINY, "figures": True})
+    cfg = compare.CompareConfig(out=str(out), jobs=1, **{**TINY, "figures": True})
     return compare.run(cfg), out
 
 
