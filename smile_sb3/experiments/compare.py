@@ -232,7 +232,7 @@ def summarise(totals: dict[str, np.ndarray], seed: int) -> dict[str, Any]:
     q = totals[_Q]
     qm, qx = q.mean(axis=1), q.max(axis=1)
     out: dict[str, Any] = {}
-    for k, (m, t) in enumerate(sorted(totals.items())):
+    for k, (m, t) in enumerate(totals.items()):  # Q-learning first, then the rules in order
         means, maxes = t.mean(axis=1), t.max(axis=1)
         row: dict[str, Any] = {
             "mean": float(means.mean()),
