@@ -14,6 +14,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from smile_sb3._validation import check_gamma
+
 __all__ = [
     "LOCAL_INTEREST",
     "SubgoalChoice",
@@ -228,8 +230,6 @@ def global_interest(
         >>> global_interest(P, [1.0, 0.0], gamma=0.5).round(4).tolist()
         [1.3333, 0.6667]
     """
-    from smile_sb3.wrappers.options_wrapper import check_gamma
-
     gamma = check_gamma(gamma)
     P = _check_P(P)
     r = np.asarray(rho, dtype=np.float64).ravel()

@@ -18,7 +18,15 @@ import numpy as np
 
 from smile_sb3.spaces import StateIndexer
 
-__all__ = ["Option", "OptionSet", "OptionsFileError", "atomic_write_bytes", "resolve_path"]
+__all__ = [
+    "Option",
+    "OptionSet",
+    "OptionsFileError",
+    "atomic_write_bytes",
+    "option_kind",
+    "register_option_kind",
+    "resolve_path",
+]
 
 FORMAT_NAME = "smile-sb3-options"
 FORMAT_VERSION = 1
@@ -264,12 +272,69 @@ class Option:
 
 
 _OPTION_KINDS: dict[str, type[Option]] = {"tabular": Option}
+"""The registry of option kinds: ``Option.kind`` -> class. A kind registers itself where it is
+defined (this module imports none of them); importing ``smile_sb3`` registers the built-in ones."""
+_BUILT_IN_KIND_MODULES = {"network": "smile_sb3.skills.dqn"}
+"""Where the built-in kinds other than ``"tabular"`` are defined (named in errors, not imported)."""
 
 
 def register_option_kind(cls: type[Option]) -> type[Option]:
-    """Register an :class:`Option` subclass so that option files can store and load it."""
-    _OPTION_KINDS[cls.kind] = cls
+    """Register an :class:`Option` subclass so that option files can store and load it.
+
+    Use it as a class decorator where the subclass is defined; a file holding options of that
+    kind loads once the defining module has been imported.
+
+    Raises:
+        TypeError: if ``cls`` is not an ``Option`` subclass with a string ``kind``.
+        ValueError: if another class already registered that ``kind``.
+
+    Example:
+        >>> @register_option_kind
+        ... class MyOption(Option):
+        ...     kind = "my-option-kind"
+        >>> option_kind("my-option-kind") is MyOption
+        True
+    """
+    if not (isinstance(cls, type) and issubclass(cls, Option)):
+        raise TypeError(f"register_option_kind needs an Option subclass, got {cls!r}")
+    kind = getattr(cls, "kind", None)
+    if not isinstance(kind, str) or not kind:
+        raise TypeError(f"{cls.__qualname__}.kind must be a non-empty str, got {kind!r}")
+    known = _OPTION_KINDS.get(kind)
+    if known is not None and _class_name(known) != _class_name(cls):
+        raise ValueError(
+            f"option kind {kind!r} is already registered by {_class_name(known)}; give "
+            f"{_class_name(cls)} another kind"
+        )
+    _OPTION_KINDS[kind] = cls
     return cls
+
+
+def option_kind(kind: str, source: str = "options") -> type[Option]:
+    """The class registered for ``kind``; an :class:`OptionsFileError` saying what to import.
+
+    Example:
+        >>> option_kind("tabular") is Option
+        True
+    """
+    cls = _OPTION_KINDS.get(kind)
+    if cls is not None:
+        return cls
+    module = _BUILT_IN_KIND_MODULES.get(kind)
+    where = (
+        f"import {module} (importing smile_sb3 does it)"
+        if module is not None
+        else "import the module that defines it (it registers the kind with "
+        "smile_sb3.options.register_option_kind)"
+    )
+    raise OptionsFileError(
+        f"{source}: unknown option kind {kind!r} (known: {', '.join(sorted(_OPTION_KINDS))}): "
+        f"{where} before loading"
+    )
+
+
+def _class_name(cls: type) -> str:
+    return f"{cls.__module__}.{cls.__qualname__}"
 
 
 class OptionSet:
@@ -431,12 +496,8 @@ class OptionSet:
                         if hashlib.sha256(blob).hexdigest() != digest:
                             raise OptionsFileError(f"{source}: option {i} {name} checksum mismatch")
                         blobs[name] = blob
-                    kind = meta.get("kind", "tabular")
-                    if kind not in _OPTION_KINDS:
-                        _import_option_kinds()
-                    if kind not in _OPTION_KINDS:
-                        raise OptionsFileError(f"{source}: unknown option kind {kind!r}")
-                    opt = _OPTION_KINDS[kind]._from_payload(meta, blobs)
+                    kind_cls = option_kind(meta.get("kind", "tabular"), source)
+                    opt = kind_cls._from_payload(meta, blobs)
                     if "termination.npy" in blobs:
                         opt.set_termination(
                             np.load(io.BytesIO(blobs["termination.npy"]), allow_pickle=False)
@@ -510,10 +571,3 @@ def _primitive_count(env: gym.Env[Any, Any]) -> int:
         )
     return int(space.n)
 
-
-def _import_option_kinds() -> None:
-    """Import the modules that register extra option kinds (e.g. network options)."""
-    try:
-        import smile_sb3.smdp_dqn  # noqa: F401
-    except ImportError:  # pragma: no cover - optional
-        pass

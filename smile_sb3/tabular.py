@@ -23,25 +23,15 @@ from stable_baselines3.common.logger import Logger
 from stable_baselines3.common.utils import configure_logger
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
+from smile_sb3._validation import check_gamma
+from smile_sb3._validation import check_rate as _check_rate
 from smile_sb3.options import atomic_write_bytes, resolve_path
 from smile_sb3.spaces import shared_indexer
-from smile_sb3.wrappers.options_wrapper import check_gamma
 
 __all__ = ["OptionQLearning"]
 
 
 _RAND_BATCH = 8192
-
-
-def _check_rate(x: float, name: str, lo_open: bool) -> float:
-    if isinstance(x, bool) or not isinstance(x, (int, float, np.floating)):
-        raise TypeError(f"{name} must be a float, got {x!r}")
-    v = float(x)
-    ok = (0.0 < v <= 1.0) if lo_open else (0.0 <= v <= 1.0)
-    if not ok:
-        rng = "(0, 1]" if lo_open else "[0, 1]"
-        raise ValueError(f"{name} must lie in {rng}, got {x!r}")
-    return v
 
 
 class _Uniforms:

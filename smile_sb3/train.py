@@ -400,7 +400,7 @@ def add_cli(subparsers: Any) -> None:
 
 
 def _run_train(args: argparse.Namespace) -> int:
-    from smile_sb3.wrappers.options_wrapper import check_gamma
+    from smile_sb3._validation import check_gamma
 
     check_gamma(args.gamma)
     result = train(

@@ -9,6 +9,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from smile_sb3._validation import check_gamma
 from smile_sb3.options import OptionSet
 from smile_sb3.spaces import StateIndexer
 
@@ -22,25 +23,6 @@ class UnavailableOptionError(ValueError):
         >>> issubclass(UnavailableOptionError, ValueError)
         True
     """
-
-
-def check_gamma(gamma: float, name: str = "gamma") -> float:
-    """Return ``gamma`` as a float if it lies in ``[0, 1)``; raise ``ValueError`` otherwise.
-
-    Example:
-        >>> check_gamma(0.9)
-        0.9
-        >>> check_gamma(1.0)
-        Traceback (most recent call last):
-        ...
-        ValueError: gamma must lie in [0, 1), got 1.0
-    """
-    if isinstance(gamma, bool) or not isinstance(gamma, (int, float, np.floating, np.integer)):
-        raise TypeError(f"{name} must be a float in [0, 1), got {gamma!r}")
-    g = float(gamma)
-    if not 0.0 <= g < 1.0:
-        raise ValueError(f"{name} must lie in [0, 1), got {gamma!r}")
-    return g
 
 
 class OptionActionSpace(spaces.Discrete):
