@@ -112,7 +112,7 @@ def _run_develop(args: argparse.Namespace) -> int:
         if v is not None
     }
     if args.learner == "dqn":
-        from smile_sb3.smdp_dqn import DQNSkillLearner
+        from smile_sb3.skills import DQNSkillLearner
 
         kwargs["skill_learner"] = DQNSkillLearner(total_timesteps=args.dqn_timesteps)
     ckpt = out / "checkpoint.zip"

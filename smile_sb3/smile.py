@@ -12,11 +12,12 @@ import zipfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol, runtime_checkable
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
+from smile_sb3._validation import check_gamma, check_int, check_rate
 from smile_sb3.callbacks.development import (
     DevelopmentCallback,
     DevelopmentCallbackList,
@@ -25,10 +26,10 @@ from smile_sb3.callbacks.development import (
 from smile_sb3.interest import choose_subgoal, get_local_interest, global_interest
 from smile_sb3.model import TransitionModel
 from smile_sb3.options import Option, OptionSet, OptionsFileError, atomic_write_bytes
+from smile_sb3.skills.base import AcquisitionSettings, SkillLearner
+from smile_sb3.skills.tabular import TabularSkillLearner
 from smile_sb3.spaces import StateIndexer
-from smile_sb3.tabular import OptionQLearning
-from smile_sb3.wrappers.options_wrapper import OptionsWrapper, check_gamma
-from smile_sb3.wrappers.subgoal_reward import SubgoalRewardWrapper
+from smile_sb3.wrappers.options_wrapper import OptionsWrapper
 
 __all__ = ["IterationRecord", "SMILe", "SkillLearner", "TabularSkillLearner"]
 
@@ -82,127 +83,6 @@ class IterationRecord:
         return cls(**d)
 
 
-@runtime_checkable
-class SkillLearner(Protocol):
-    """Learns the option to a subgoal during the skill acquisition phase.
-
-    Implementations: :class:`TabularSkillLearner` (default) and
-    :class:`smile_sb3.smdp_dqn.DQNSkillLearner`.
-
-    Example:
-        >>> isinstance(TabularSkillLearner(), SkillLearner)
-        True
-    """
-
-    def acquire(
-        self, agent: SMILe, subgoal: int, seed: int, visit_counts: np.ndarray
-    ) -> tuple[Option, dict[str, int]]:
-        """Return the new option and step counts (``primitive``, ``decisions``, ``episodes``,
-        ``reached`` = episodes that reached the subgoal).
-
-        ``visit_counts`` (shape ``(n_states,)``) is to be filled with decision visits.
-        """
-        ...
-
-
-class _VisitCounter(gym.Wrapper[Any, Any, Any, Any]):
-    """Counts the decision states visited (for the initiation set rule)."""
-
-    def __init__(self, env: gym.Env[Any, Any], indexer: StateIndexer, counts: np.ndarray) -> None:
-        super().__init__(env)
-        self._index = indexer.index
-        self.counts = counts
-
-    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
-        obs, info = self.env.reset(**kwargs)
-        self.counts[self._index(obs)] += 1
-        return obs, info
-
-    def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
-        obs, r, term, trunc, info = self.env.step(action)
-        if not (term or trunc):
-            self.counts[self._index(obs)] += 1
-        return obs, r, term, trunc, info
-
-
-class TabularSkillLearner:
-    """Skill acquisition with :class:`~smile_sb3.OptionQLearning` (Eq. 3) over ``O^{k-1}``.
-
-    Each of ``agent.acquisition_episodes`` episodes starts from a reset, followed by a random
-    walk of up to ``agent.acquisition_start_walk`` primitive steps (so that the option is
-    learned from many start states), and lasts at most ``agent.acquisition_episode_steps``
-    decisions. The option's policy is greedy in ``Q`` over the actions available in each state.
-
-    Example:
-        >>> import gymnasium as gym, smile_sb3
-        >>> agent = SMILe(gym.make("smile_sb3/FourRoom-v0"), seed=0, babbling_episodes=2,
-        ...               acquisition_episodes=10, skill_learner=TabularSkillLearner())
-        >>> option = agent.acquire(subgoal=40, seed=0)
-        >>> option.subgoal, option.n_actions
-        (40, 4)
-    """
-
-    def acquire(
-        self, agent: SMILe, subgoal: int, seed: int, visit_counts: np.ndarray
-    ) -> tuple[Option, dict[str, int]]:
-        base = OptionsWrapper(
-            agent.env,
-            agent.options,
-            gamma=agent.gamma,
-            max_option_steps=agent.max_option_steps,
-            indexer=agent.indexer,
-        )
-        counted = _VisitCounter(base, agent.indexer, visit_counts)
-        task = SubgoalRewardWrapper(
-            counted, subgoal=subgoal, intrinsic_reward=agent.intrinsic_reward, extrinsic_weight=0.0
-        )
-        model = OptionQLearning(
-            task,
-            learning_rate=agent.learning_rate,
-            exploration_rate=agent.exploration_rate,
-            gamma=agent.gamma,
-            seed=seed,
-        )
-        rng = np.random.default_rng(seed)
-        obs, _ = task.reset(seed=seed)
-        task.action_space.seed(seed)
-        walk_prims = 0
-        n_prim = base.n_primitive
-        for _ in range(agent.acquisition_episodes):
-            if agent.acquisition_start_walk > 0:
-                for _ in range(int(rng.integers(0, agent.acquisition_start_walk + 1))):
-                    obs, _, term, trunc, _ = task.step(int(rng.integers(n_prim)))
-                    walk_prims += 1
-                    if term or trunc:
-                        obs, _ = task.reset()
-            model._obs = obs
-            model._seeded = True
-            model.learn(
-                agent.acquisition_episode_steps,
-                max_episodes=1,
-                reset_num_timesteps=False,
-                log_interval=0,
-            )
-            obs, _ = task.reset()
-        masks = base.availability(model.q_table.shape[0])
-        policy = model.greedy_policy(masks)
-        termination = None
-        if agent.option_termination == "learned":
-            q = model.q_table
-            if masks is not None:
-                q = np.where(masks[: q.shape[0]], q, -np.inf)
-            termination = ~(q.max(axis=1) > model.initial_q)  # no subgoal value reached s
-        return (
-            Option(policy, subgoal, n_actions=agent.options.n_actions, termination=termination),
-            {
-                "primitive": model.num_primitive_steps + walk_prims,
-                "decisions": model.num_timesteps,
-                "episodes": agent.acquisition_episodes,
-                "reached": sum(1 for r in model.episode_returns if r > 0),
-            },
-        )
-
-
 class SMILe:
     """SMILe: Self-Motivated Incremental Learning (Bonarini, Lazaric & Restelli, SAB 2006).
 
@@ -247,7 +127,9 @@ class SMILe:
         initiation_coverage: the initiation set is the smallest set of most-visited states
             (during acquisition) holding this fraction of the visits.
         max_option_steps: cap on one option execution (see :class:`~smile_sb3.OptionsWrapper`).
-        skill_learner: how skills are learned (default :class:`TabularSkillLearner`).
+        skill_learner: how skills are learned: a :class:`~smile_sb3.skills.SkillLearner`
+            (default :class:`~smile_sb3.skills.TabularSkillLearner`), handed the env, ``O^k``,
+            the indexer, the subgoal, :attr:`acquisition_settings` and a seed.
         checkpoint_dir: if set, a checkpoint is written there (atomically) after every skill.
 
     Example:
@@ -303,8 +185,7 @@ class SMILe:
             "acquisition_start_walk": (acquisition_start_walk, 0),
         }
         for name, (val, lo) in ints.items():
-            if isinstance(val, bool) or not isinstance(val, (int, np.integer)) or val < lo:
-                raise ValueError(f"{name} must be an int >= {lo}, got {val!r}")
+            check_int(val, name, lo)
         if not callable(initiation_rule) and initiation_rule not in ("most_visited", "all"):
             raise ValueError(
                 "initiation_rule must be 'most_visited', 'all' or a callable "
@@ -331,27 +212,21 @@ class SMILe:
                 f"intrinsic_reward must be > 0 (the reward of reaching the subgoal), got "
                 f"{intrinsic_reward!r}"
             )
-        if max_option_steps is not None and (
-            isinstance(max_option_steps, bool)
-            or not isinstance(max_option_steps, (int, np.integer))
-            or max_option_steps < 1
-        ):
-            raise ValueError(
-                f"max_option_steps must be an int >= 1 or None, got {max_option_steps!r}"
-            )
+        check_int(max_option_steps, "max_option_steps", 1, allow_none=True)
         if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))):
             raise TypeError(f"seed must be an int or None, got {seed!r}")
         if skill_learner is not None and not isinstance(skill_learner, SkillLearner):
             raise TypeError(
-                "skill_learner must have an acquire(agent, subgoal, seed, visit_counts) method, "
-                f"got {type(skill_learner).__name__}"
+                "skill_learner must have an acquire(env, options, indexer, subgoal, settings, "
+                f"seed) method (see smile_sb3.skills.SkillLearner), got "
+                f"{type(skill_learner).__name__}"
             )
-        if option_termination == "learned" and not isinstance(
-            skill_learner or TabularSkillLearner(), TabularSkillLearner
-        ):
+        learner: SkillLearner = skill_learner or TabularSkillLearner()
+        if option_termination not in getattr(learner, "option_terminations", ("subgoal",)):
             raise ValueError(
-                "option_termination='learned' needs the tabular skill learner (it reads the "
-                f"learned Q table), got {type(skill_learner).__name__}"
+                f"option_termination={option_termination!r} needs the tabular skill learner (it "
+                "reads the learned Q table) or one that lists it in option_terminations, got "
+                f"{type(learner).__name__}"
             )
         get_local_interest(local_interest)  # ValueError on an unknown name
         self.env = env
@@ -369,17 +244,15 @@ class SMILe:
         self.acquisition_episodes = int(acquisition_episodes)
         self.acquisition_episode_steps = int(acquisition_episode_steps)
         self.acquisition_start_walk = int(acquisition_start_walk)
-        from smile_sb3.tabular import _check_rate
-
-        self.learning_rate = _check_rate(learning_rate, "learning_rate", lo_open=True)
-        self.exploration_rate = _check_rate(exploration_rate, "exploration_rate", lo_open=False)
+        self.learning_rate = check_rate(learning_rate, "learning_rate", lo_open=True)
+        self.exploration_rate = check_rate(exploration_rate, "exploration_rate", lo_open=False)
         self.gamma = check_gamma(gamma)
         self.intrinsic_reward = float(intrinsic_reward)
         self.initiation_coverage = float(initiation_coverage)
         self.initiation_rule = initiation_rule
         self.option_termination = option_termination
         self.max_option_steps = max_option_steps
-        self.skill_learner: SkillLearner = skill_learner or TabularSkillLearner()
+        self.skill_learner = learner
         self.checkpoint_dir = None if checkpoint_dir is None else Path(checkpoint_dir)
         self.options = OptionSet(
             int(env.action_space.n), self.indexer.n_states, self.indexer.signature()
@@ -419,6 +292,21 @@ class SMILe:
             "tabular" if type(self.skill_learner) is TabularSkillLearner else _CUSTOM
         )
         return cfg
+
+    @property
+    def acquisition_settings(self) -> AcquisitionSettings:
+        """The settings handed to the skill learner (from this agent's parameters)."""
+        return AcquisitionSettings(
+            episodes=self.acquisition_episodes,
+            episode_steps=self.acquisition_episode_steps,
+            start_walk=self.acquisition_start_walk,
+            learning_rate=self.learning_rate,
+            exploration_rate=self.exploration_rate,
+            gamma=self.gamma,
+            intrinsic_reward=self.intrinsic_reward,
+            max_option_steps=self.max_option_steps,
+            option_termination=self.option_termination,
+        )
 
     def _seed(self, iteration: int, phase: str, attempt: int) -> int:
         ss = np.random.SeedSequence([self.seed, iteration, _PHASE[phase], attempt])
@@ -520,11 +408,15 @@ class SMILe:
         return subgoal
 
     def acquire(self, subgoal: int, seed: int, record: IterationRecord | None = None) -> Option:
-        """Skill acquisition: learn an option over ``O^{k-1}`` that reaches ``subgoal``."""
-        # a growing (integer-Box) table may grow during acquisition: room up to its bound
-        size = self.indexer.max_states if self.indexer.growing else self._n_states()
-        counts = np.zeros(max(size, subgoal + 1), dtype=np.int64)
-        option, steps = self.skill_learner.acquire(self, subgoal, seed, counts)
+        """Skill acquisition: learn an option over ``O^{k-1}`` that reaches ``subgoal``.
+
+        The skill learner learns the option; this sets its initiation set (from the decision
+        visits of the acquisition, by ``initiation_rule``), name and meta.
+        """
+        skill = self.skill_learner.acquire(
+            self.env, self.options, self.indexer, subgoal, self.acquisition_settings, seed
+        )
+        option, counts, steps = skill.option, skill.visit_counts, skill.steps
         counts = (
             counts[: option.n_states]
             if counts.size >= option.n_states

@@ -14,8 +14,8 @@ from gymnasium import spaces
 from smile_sb3 import OptionSet, OptionsWrapper, SMILe
 from smile_sb3.envs import FourRoomEnv
 from smile_sb3.options import OptionsFileError
-from smile_sb3.smdp_dqn import SMDPDQN, DQNSkillLearner, NetworkOption
-from smile_sb3.smdp_dqn.skill_learner import (
+from smile_sb3.skills import DQNSkillLearner, NetworkOption
+from smile_sb3.skills.dqn import (
     _from_json,
     _to_json,
     availability_table,
@@ -23,6 +23,7 @@ from smile_sb3.smdp_dqn.skill_learner import (
     space_from_json,
     space_to_json,
 )
+from smile_sb3.smdp_dqn import SMDPDQN
 
 
 class GridObs(gym.ObservationWrapper[np.ndarray, Any, Any]):

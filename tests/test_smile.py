@@ -310,7 +310,7 @@ def test_more_bad_arguments() -> None:
         SMILe(env, min_prominence="x")  # type: ignore[arg-type]
     with pytest.raises(TypeError, match="skill_learner"):
         SMILe(env, skill_learner=object())  # type: ignore[arg-type]
-    from smile_sb3.smdp_dqn import DQNSkillLearner
+    from smile_sb3.skills import DQNSkillLearner
 
     with pytest.raises(ValueError, match="option_termination='learned' needs the tabular"):
         SMILe(env, option_termination="learned", skill_learner=DQNSkillLearner(100))

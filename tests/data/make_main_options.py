@@ -20,7 +20,11 @@ import numpy as np
 
 import smile_sb3
 from smile_sb3 import SMILe
-from smile_sb3.smdp_dqn import DQNSkillLearner
+
+try:  # where it lives now (the files were written before it moved)
+    from smile_sb3.skills import DQNSkillLearner
+except ImportError:
+    from smile_sb3.smdp_dqn import DQNSkillLearner
 
 
 def main(out: Path, commit: str) -> None:
@@ -29,9 +33,15 @@ def main(out: Path, commit: str) -> None:
     tab = SMILe(env, seed=0, babbling_episodes=10, acquisition_episodes=60).develop(n_skills=2)
     tab.save(out / "fourroom_tabular.zip")
     lake = gym.make("FrozenLake-v1", is_slippery=False)
-    learner = DQNSkillLearner(total_timesteps=200, learning_starts=50, policy_kwargs={"net_arch": [8]})
+    learner = DQNSkillLearner(
+        total_timesteps=200, learning_starts=50, policy_kwargs={"net_arch": [8]}
+    )
     net = SMILe(
-        lake, seed=0, babbling_episodes=5, babbling_episode_steps=50, acquisition_episode_steps=50,
+        lake,
+        seed=0,
+        babbling_episodes=5,
+        babbling_episode_steps=50,
+        acquisition_episode_steps=50,
         skill_learner=learner,
     ).develop(n_skills=1)
     net.save(out / "frozenlake_network.zip")
@@ -46,7 +56,8 @@ def main(out: Path, commit: str) -> None:
             "subgoals": net.subgoals,
             "policies": [o.policy.tolist() for o in net],
             "q_values_state_0": [
-                np.round(o.q_values(np.int64(0)), 6).tolist() for o in net  # type: ignore[attr-defined]
+                np.round(o.q_values(np.int64(0)), 6).tolist()
+                for o in net  # type: ignore[attr-defined]
             ],
         },
     }
