@@ -1,4 +1,4 @@
-"""Small argument checks shared by every module (the ground floor: it imports nothing of ours).
+"""Small checks shared by every module (the ground floor: it imports nothing of ours).
 
 Each check returns the value converted to a plain Python number, or raises a ``TypeError`` /
 ``ValueError`` whose message names the argument and what was received.
@@ -6,11 +6,12 @@ Each check returns the value converted to a plain Python number, or raises a ``T
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
 
-__all__ = ["check_gamma", "check_int", "check_rate"]
+__all__ = ["check_gamma", "check_int", "check_rate", "warn_moved"]
 
 
 def check_gamma(gamma: float, name: str = "gamma") -> float:
@@ -70,3 +71,21 @@ def check_int(value: Any, name: str, low: int, *, allow_none: bool = False) -> i
         extra = " or None" if allow_none else ""
         raise ValueError(f"{name} must be an int >= {low}{extra}, got {value!r}")
     return int(value)
+
+
+def warn_moved(obj: Any, old: str, new: str, stacklevel: int = 3) -> Any:
+    """Return ``obj`` after a ``DeprecationWarning`` that ``old`` moved to ``new``.
+
+    For module ``__getattr__`` functions that keep a moved name importable where it was.
+
+    Example:
+        >>> import warnings
+        >>> with warnings.catch_warnings(record=True) as caught:
+        ...     warnings.simplefilter("always")
+        ...     warn_moved(1, "a.x", "b.x")
+        1
+        >>> str(caught[0].message)
+        'a.x moved to b.x; import it from there'
+    """
+    warnings.warn(f"{old} moved to {new}; import it from there", DeprecationWarning, stacklevel)
+    return obj

@@ -15,44 +15,18 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from smile_sb3._cli_common import (  # CLIError, make_env, ...: also importable from here
+    DEFAULT_ENV,
+    CLIError,
+    _nonneg_int,
+    _positive_int,
+    make_env,
+)
+
 __all__ = ["build_parser", "main"]
 
-DEFAULT_ENV = "smile_sb3/FourRoom-v0"
 _REPRODUCE_MODULES = ("smile_sb3.experiments.four_room", "smile_sb3.experiments.playworld")
 _TOP_MODULES = ("smile_sb3.train",)
-
-
-class CLIError(Exception):
-    """A user error: printed as one line, exit status 2."""
-
-
-def _int_at_least(low: int, what: str) -> Any:
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            v = low - 1
-        if v < low:
-            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
-        return v
-
-    return parse
-
-
-_positive_int = _int_at_least(1, "a positive integer")
-_nonneg_int = _int_at_least(0, "an integer >= 0")
-
-
-def make_env(env_id: str, **kwargs: Any) -> Any:
-    """``gym.make(env_id)`` with this package's envs registered and a one-line error."""
-    import gymnasium as gym
-
-    import smile_sb3  # noqa: F401  (registers the envs)
-
-    try:
-        return gym.make(env_id, **kwargs)
-    except gym.error.Error as exc:
-        raise CLIError(f"cannot make env {env_id!r}: {exc}") from exc
 
 
 # --- develop ---------------------------------------------------------------------------------

@@ -570,4 +570,3 @@ def _primitive_count(env: gym.Env[Any, Any]) -> int:
             "discretise its actions first"
         )
     return int(space.n)
-

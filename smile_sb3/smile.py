@@ -26,7 +26,7 @@ from smile_sb3.callbacks.development import (
 from smile_sb3.interest import choose_subgoal, get_local_interest, global_interest
 from smile_sb3.model import TransitionModel
 from smile_sb3.options import Option, OptionSet, OptionsFileError, atomic_write_bytes
-from smile_sb3.skills.base import AcquisitionSettings, SkillLearner
+from smile_sb3.skills.base import AcquisitionSettings, SkillLearner, SkillTask
 from smile_sb3.skills.tabular import TabularSkillLearner
 from smile_sb3.spaces import StateIndexer
 from smile_sb3.wrappers.options_wrapper import OptionsWrapper
@@ -128,8 +128,9 @@ class SMILe:
             (during acquisition) holding this fraction of the visits.
         max_option_steps: cap on one option execution (see :class:`~smile_sb3.OptionsWrapper`).
         skill_learner: how skills are learned: a :class:`~smile_sb3.skills.SkillLearner`
-            (default :class:`~smile_sb3.skills.TabularSkillLearner`), handed the env, ``O^k``,
-            the indexer, the subgoal, :attr:`acquisition_settings` and a seed.
+            (default :class:`~smile_sb3.skills.TabularSkillLearner`), handed a
+            :class:`~smile_sb3.skills.SkillTask` (the env, ``O^k``, the indexer, the subgoal
+            and :attr:`acquisition_settings`) and a seed.
         checkpoint_dir: if set, a checkpoint is written there (atomically) after every skill.
 
     Example:
@@ -217,9 +218,8 @@ class SMILe:
             raise TypeError(f"seed must be an int or None, got {seed!r}")
         if skill_learner is not None and not isinstance(skill_learner, SkillLearner):
             raise TypeError(
-                "skill_learner must have an acquire(env, options, indexer, subgoal, settings, "
-                f"seed) method (see smile_sb3.skills.SkillLearner), got "
-                f"{type(skill_learner).__name__}"
+                "skill_learner must have an acquire(task, seed) method (see "
+                f"smile_sb3.skills.SkillLearner), got {type(skill_learner).__name__}"
             )
         learner: SkillLearner = skill_learner or TabularSkillLearner()
         if option_termination not in getattr(learner, "option_terminations", ("subgoal",)):
@@ -413,9 +413,8 @@ class SMILe:
         The skill learner learns the option; this sets its initiation set (from the decision
         visits of the acquisition, by ``initiation_rule``), name and meta.
         """
-        skill = self.skill_learner.acquire(
-            self.env, self.options, self.indexer, subgoal, self.acquisition_settings, seed
-        )
+        task = SkillTask(self.env, self.options, self.indexer, subgoal, self.acquisition_settings)
+        skill = self.skill_learner.acquire(task, seed)
         option, counts, steps = skill.option, skill.visit_counts, skill.steps
         counts = (
             counts[: option.n_states]

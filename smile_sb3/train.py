@@ -102,7 +102,7 @@ class TrainResult:
 
 
 def _cli_error(message: str) -> Exception:
-    from smile_sb3.cli import CLIError
+    from smile_sb3._cli_common import CLIError
 
     return CLIError(message)
 
@@ -137,7 +137,7 @@ def make_train_env(
     """
     from stable_baselines3.common.monitor import Monitor
 
-    from smile_sb3.cli import make_env
+    from smile_sb3._cli_common import make_env
     from smile_sb3.options import OptionSet
     from smile_sb3.wrappers.options_wrapper import OptionsWrapper
 
@@ -351,7 +351,7 @@ def add_cli(subparsers: Any) -> None:
         q on FrozenLake-v1: 200 decisions, 200 primitive steps, ... episodes, mean extrinsic ...
         0
     """
-    from smile_sb3.cli import DEFAULT_ENV, _nonneg_int, _positive_int
+    from smile_sb3._cli_common import DEFAULT_ENV, _nonneg_int, _positive_int
 
     p = subparsers.add_parser(
         "train",

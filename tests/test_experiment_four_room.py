@@ -92,11 +92,14 @@ def test_step_cap_and_hyperparameters_are_used(tmp_path: Path) -> None:
         goals=3, seeds=1, episodes=3, density_runs=1, babbling_episodes=3,
         acquisition_episodes=10, diffusion=False, figures=False, progress=False,
     )  # fmt: skip
-    capped = run(FourRoomConfig(**base, step_cap=5, out=str(tmp_path / "a")))
+    # a cap of 30 binds (some totals reach 3 * 30) and leaves room for epsilon to matter (at 5,
+    # every run ends the same way whatever epsilon: Q stays 0 until the goal is first reached)
+    capped = run(FourRoomConfig(**base, step_cap=30, out=str(tmp_path / "a")))
     for m in METHODS:
         t = np.asarray(capped["totals"][m])
-        assert (t <= 3 * 5).all()
-    other = run(FourRoomConfig(**base, step_cap=5, exploration_rate=1.0, out=str(tmp_path / "b")))
+        assert (t <= 3 * 30).all()
+    assert any((np.asarray(capped["totals"][m]) == 3 * 30).any() for m in METHODS)
+    other = run(FourRoomConfig(**base, step_cap=30, exploration_rate=1.0, out=str(tmp_path / "b")))
     assert other["config"]["exploration_rate"] == 1.0
     assert other["totals"] != capped["totals"] or other["curves"] != capped["curves"]
 

@@ -930,7 +930,7 @@ def add_cli(subparsers: Any) -> None:
         >>> args.seeds, args.max_skills, args.tasks, args.out, args.task_episodes
         (2, None, (1, 3), 'runs/pw', 1000)
     """
-    from smile_sb3.cli import _nonneg_int, _positive_int
+    from smile_sb3._cli_common import _nonneg_int, _positive_int
 
     p = subparsers.add_parser(
         "playworld",
@@ -994,7 +994,7 @@ def add_cli(subparsers: Any) -> None:
 
 
 def _run_cli(args: argparse.Namespace) -> int:
-    from smile_sb3.cli import CLIError
+    from smile_sb3._cli_common import CLIError
 
     if args.jobs < 0:
         raise CLIError(f"--jobs must be >= 0 (0 = all CPUs), got {args.jobs}")

@@ -1,8 +1,9 @@
 """What every skill learner shares: the protocol, its settings and the one acquisition env.
 
-One skill acquisition, top to bottom: the SMILe loop hands a :class:`SkillLearner` the env, the
-option set ``O^{k-1}``, the state indexer, the subgoal, the :class:`AcquisitionSettings` and a
-seed; the learner trains on :func:`make_acquisition_env` (the same env for every learner)::
+One skill acquisition, top to bottom: the SMILe loop hands a :class:`SkillLearner` a
+:class:`SkillTask` (the env, the option set ``O^{k-1}``, the state indexer, the subgoal and the
+:class:`AcquisitionSettings`) and a seed; the learner trains on :func:`make_acquisition_env`
+(the same env for every learner)::
 
     ReportMask(TimeLimit(SubgoalRewardWrapper(StartWalk(VisitCounter(OptionsWrapper(env, O))))))
 
@@ -41,6 +42,7 @@ __all__ = [
     "AcquisitionSettings",
     "ReportMask",
     "SkillLearner",
+    "SkillTask",
     "StartWalk",
     "VisitCounter",
     "make_acquisition_env",
@@ -111,6 +113,66 @@ class AcquisitionSettings:
             )
 
 
+@dataclass(frozen=True)
+class SkillTask:
+    """The skill to learn: an option over ``options`` that reaches ``subgoal`` in ``env``.
+
+    Args:
+        env: the primitive env (with its ``TimeLimit``).
+        options: the options the new one may call (``O^{k-1}``; its policy chooses among
+            ``options.n_actions`` actions).
+        indexer: the state indexer every development phase shares (one growing table for
+            integer-Box spaces).
+        subgoal: the subgoal state id.
+        settings: the acquisition settings.
+
+    Raises:
+        TypeError: for an argument of the wrong type (the message names it).
+
+    Example:
+        >>> import smile_sb3
+        >>> task = SkillTask.for_env(gym.make("smile_sb3/FourRoom-v0"), subgoal=40)
+        >>> task.options.n_actions, task.indexer.n_states, task.settings.episodes
+        (4, 104, 200)
+    """
+
+    env: gym.Env[Any, Any]
+    options: OptionSet
+    indexer: StateIndexer
+    subgoal: int
+    settings: AcquisitionSettings = field(default_factory=AcquisitionSettings)
+
+    def __post_init__(self) -> None:
+        for name, value, cls in (
+            ("env", self.env, gym.Env),
+            ("options", self.options, OptionSet),
+            ("indexer", self.indexer, StateIndexer),
+            ("settings", self.settings, AcquisitionSettings),
+        ):
+            if not isinstance(value, cls):
+                raise TypeError(f"{name} must be a {cls.__name__}, got {type(value).__name__}")
+        sub = self.subgoal
+        if isinstance(sub, bool) or not isinstance(sub, (int, np.integer)) or sub < 0:
+            raise TypeError(f"subgoal must be a state id (an int >= 0), got {sub!r}")
+
+    @classmethod
+    def for_env(
+        cls,
+        env: gym.Env[Any, Any],
+        subgoal: int,
+        settings: AcquisitionSettings | None = None,
+        options: OptionSet | None = None,
+    ) -> SkillTask:
+        """A task on ``env`` with a new indexer and, by default, no options yet."""
+        return cls(
+            env,
+            options if options is not None else OptionSet.for_env(env),
+            StateIndexer(env.observation_space),
+            subgoal,
+            settings if settings is not None else AcquisitionSettings(),
+        )
+
+
 @dataclass
 class AcquiredSkill:
     """What a skill learner returns: the option, the visit counts and the step counts.
@@ -145,26 +207,8 @@ class SkillLearner(Protocol):
         True
     """
 
-    def acquire(
-        self,
-        env: gym.Env[Any, Any],
-        options: OptionSet,
-        indexer: StateIndexer,
-        subgoal: int,
-        settings: AcquisitionSettings,
-        seed: int,
-    ) -> AcquiredSkill:
-        """Learn an option over ``options`` (``O^{k-1}``) on ``env`` that reaches ``subgoal``.
-
-        Args:
-            env: the primitive env (with its ``TimeLimit``).
-            options: the options the new one may call (its policy chooses among
-                ``options.n_actions`` actions).
-            indexer: the state indexer every phase shares (one growing table for Box spaces).
-            subgoal: the subgoal state id.
-            settings: the acquisition settings.
-            seed: the seed of this acquisition phase.
-        """
+    def acquire(self, task: SkillTask, seed: int) -> AcquiredSkill:
+        """Learn the option of ``task`` (its visit counts and step counts too) from ``seed``."""
         ...
 
 
@@ -290,35 +334,27 @@ class AcquisitionEnv:
     """Decision visits per state, filled while the learner trains."""
 
 
-def make_acquisition_env(
-    env: gym.Env[Any, Any],
-    options: OptionSet,
-    indexer: StateIndexer,
-    subgoal: int,
-    settings: AcquisitionSettings,
-    seed: int,
-) -> AcquisitionEnv:
-    """Build the acquisition env of the skill to ``subgoal`` (see the module docstring).
+def make_acquisition_env(task: SkillTask, seed: int) -> AcquisitionEnv:
+    """Build the acquisition env of ``task`` (see the module docstring).
 
     ``visit_counts`` has room for every state the indexer can know (its bound for a growing
     integer-Box table) and for the subgoal.
 
     Example:
         >>> import smile_sb3
-        >>> from smile_sb3 import OptionSet
-        >>> env = gym.make("smile_sb3/FourRoom-v0")
-        >>> ix = StateIndexer(env.observation_space)
-        >>> acq = make_acquisition_env(env, OptionSet.for_env(env), ix, subgoal=40,
-        ...                            settings=AcquisitionSettings(episode_steps=5), seed=0)
+        >>> task = SkillTask.for_env(gym.make("smile_sb3/FourRoom-v0"), subgoal=40,
+        ...                          settings=AcquisitionSettings(episode_steps=5))
+        >>> acq = make_acquisition_env(task, seed=0)
         >>> _ = acq.env.reset(seed=0)
         >>> for _ in range(5):
         ...     *_, term, trunc, info = acq.env.step(0)
         >>> trunc or term, "reward_intrinsic" in info
         (True, True)
     """
+    env, indexer, subgoal, settings = task.env, task.indexer, task.subgoal, task.settings
     base = OptionsWrapper(
         env,
-        options,
+        task.options,
         gamma=settings.gamma,
         max_option_steps=settings.max_option_steps,
         indexer=indexer,  # one table for every phase (a growing Box table)

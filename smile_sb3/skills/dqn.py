@@ -18,14 +18,13 @@ import io
 from collections.abc import Sequence
 from typing import Any, ClassVar
 
-import gymnasium as gym
 import numpy as np
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.callbacks import BaseCallback
 
 from smile_sb3.options import Option, OptionSet, _npy_bytes, register_option_kind
-from smile_sb3.skills.base import AcquiredSkill, AcquisitionSettings, make_acquisition_env
+from smile_sb3.skills.base import AcquiredSkill, SkillTask, make_acquisition_env
 from smile_sb3.smdp_dqn.policies import (
     CnnPolicy,
     MaskableDQNPolicy,
@@ -545,35 +544,22 @@ class DQNSkillLearner:
         self.last_model: SMDPDQN | None = None
         """The SMDPDQN model of the last skill (for inspection)."""
 
-    def acquire(
-        self,
-        env: gym.Env[Any, Any],
-        options: OptionSet,
-        indexer: StateIndexer,
-        subgoal: int,
-        settings: AcquisitionSettings,
-        seed: int,
-    ) -> AcquiredSkill:
-        """Learn the option to ``subgoal`` (the :class:`~smile_sb3.skills.SkillLearner` protocol).
+    def acquire(self, task: SkillTask, seed: int) -> AcquiredSkill:
+        """Learn the option of ``task`` (see :class:`~smile_sb3.skills.SkillLearner`).
 
-        Args:
-            env: the primitive env.
-            options: ``O^{k-1}``, the actions the option may choose among.
-            indexer: the state indexer shared by the development phases.
-            subgoal: the subgoal state id.
-            settings: the acquisition settings (``gamma``, ``intrinsic_reward``,
-                ``max_option_steps``, ``episode_steps``, ``start_walk`` are read).
-            seed: seed of this acquisition phase.
+        Of ``task.settings``, ``gamma``, ``intrinsic_reward``, ``max_option_steps``,
+        ``episode_steps`` and ``start_walk`` are read; the budget is ``total_timesteps``.
 
         Returns:
             The :class:`NetworkOption`, the visit counts and the step counts (``primitive``,
             ``decisions``, ``episodes``).
         """
-        acq = make_acquisition_env(env, options, indexer, subgoal, settings, seed)
+        acq = make_acquisition_env(task, seed)
+        indexer = task.indexer
         model = SMDPDQN(
             self.policy,
             acq.env,
-            gamma=settings.gamma,
+            gamma=task.settings.gamma,
             seed=seed,
             policy_kwargs=self.policy_kwargs or None,
             device=self.device,
@@ -586,12 +572,12 @@ class DQNSkillLearner:
         n_states = indexer.n_states
         availability = acq.options_wrapper.mask_table()
         if availability is None or availability.shape[0] != n_states:
-            availability = availability_table(options, n_states)
+            availability = availability_table(task.options, n_states)
         observations = [indexer.observation(s) for s in range(n_states)]
         policy = greedy_table(model.policy, observations, availability)  # type: ignore[arg-type]
         option = NetworkOption(
             model.policy,  # type: ignore[arg-type]
-            subgoal,
+            task.subgoal,
             availability=availability,
             policy=policy,
             meta={"total_timesteps": self.total_timesteps},

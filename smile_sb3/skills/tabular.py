@@ -2,19 +2,17 @@
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import ClassVar
 
-import gymnasium as gym
 import numpy as np
 
-from smile_sb3.options import Option, OptionSet
+from smile_sb3.options import Option
 from smile_sb3.skills.base import (
     OPTION_TERMINATIONS,
     AcquiredSkill,
-    AcquisitionSettings,
+    SkillTask,
     make_acquisition_env,
 )
-from smile_sb3.spaces import StateIndexer
 from smile_sb3.tabular import OptionQLearning
 
 __all__ = ["TabularSkillLearner"]
@@ -23,7 +21,7 @@ __all__ = ["TabularSkillLearner"]
 class TabularSkillLearner:
     """Skill acquisition with :class:`~smile_sb3.OptionQLearning` (Eq. 3) over ``O^{k-1}``.
 
-    ``settings.episodes`` episodes on the acquisition env
+    ``task.settings.episodes`` episodes on the acquisition env
     (:func:`~smile_sb3.skills.make_acquisition_env`): each starts from a reset and a random
     walk of up to ``settings.start_walk`` primitive steps (so that the option is learned from
     many start states) and lasts at most ``settings.episode_steps`` decisions. The option's
@@ -32,12 +30,10 @@ class TabularSkillLearner:
 
     Example:
         >>> import gymnasium as gym, smile_sb3
-        >>> from smile_sb3 import OptionSet, StateIndexer
-        >>> from smile_sb3.skills import AcquisitionSettings
-        >>> env = gym.make("smile_sb3/FourRoom-v0")
-        >>> skill = TabularSkillLearner().acquire(
-        ...     env, OptionSet.for_env(env), StateIndexer(env.observation_space), subgoal=40,
-        ...     settings=AcquisitionSettings(episodes=10), seed=0)
+        >>> from smile_sb3.skills import AcquisitionSettings, SkillTask
+        >>> task = SkillTask.for_env(gym.make("smile_sb3/FourRoom-v0"), subgoal=40,
+        ...                          settings=AcquisitionSettings(episodes=10))
+        >>> skill = TabularSkillLearner().acquire(task, seed=0)
         >>> skill.option.subgoal, skill.option.n_actions, skill.steps["episodes"]
         (40, 4, 10)
     """
@@ -45,17 +41,10 @@ class TabularSkillLearner:
     option_terminations: ClassVar[tuple[str, ...]] = OPTION_TERMINATIONS
     """Both ``"subgoal"`` and ``"learned"`` (it reads the learned Q table)."""
 
-    def acquire(
-        self,
-        env: gym.Env[Any, Any],
-        options: OptionSet,
-        indexer: StateIndexer,
-        subgoal: int,
-        settings: AcquisitionSettings,
-        seed: int,
-    ) -> AcquiredSkill:
-        """Learn the option to ``subgoal`` (see :class:`~smile_sb3.skills.SkillLearner`)."""
-        acq = make_acquisition_env(env, options, indexer, subgoal, settings, seed)
+    def acquire(self, task: SkillTask, seed: int) -> AcquiredSkill:
+        """Learn the option of ``task`` (see :class:`~smile_sb3.skills.SkillLearner`)."""
+        settings = task.settings
+        acq = make_acquisition_env(task, seed)
         model = OptionQLearning(
             acq.env,
             learning_rate=settings.learning_rate,
@@ -77,7 +66,9 @@ class TabularSkillLearner:
             if masks is not None:
                 q = np.where(masks[: q.shape[0]], q, -np.inf)
             termination = ~(q.max(axis=1) > model.initial_q)  # no subgoal value reached s
-        option = Option(policy, subgoal, n_actions=options.n_actions, termination=termination)
+        option = Option(
+            policy, task.subgoal, n_actions=task.options.n_actions, termination=termination
+        )
         return AcquiredSkill(
             option,
             acq.visit_counts,

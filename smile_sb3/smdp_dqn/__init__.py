@@ -6,6 +6,7 @@ here still works (with a ``DeprecationWarning``).
 
 from typing import Any
 
+from smile_sb3._validation import warn_moved
 from smile_sb3.smdp_dqn.buffers import (
     SMDPDictReplayBuffer,
     SMDPDictReplayBufferSamples,
@@ -35,6 +36,6 @@ _MOVED = ("DQNSkillLearner", "NetworkOption")
 def __getattr__(name: str) -> Any:
     if name not in _MOVED:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    from smile_sb3.smdp_dqn import skill_learner
+    from smile_sb3.skills import dqn  # deprecated path, resolved on first use (no circle)
 
-    return skill_learner.moved(name, __name__, stacklevel=3)
+    return warn_moved(getattr(dqn, name), f"{__name__}.{name}", f"smile_sb3.skills.{name}")

@@ -7,33 +7,19 @@ the import happens on first use only, so ``smdp_dqn`` (a floor below ``skills``)
 
 from __future__ import annotations
 
-import warnings
 from typing import Any
 
+from smile_sb3._validation import warn_moved
+
 _MOVED = (
-    "DQNSkillLearner",
-    "NetworkOption",
-    "availability_table",
-    "greedy_table",
-    "space_from_json",
-    "space_to_json",
-)
+    "DQNSkillLearner NetworkOption availability_table greedy_table space_from_json space_to_json"
+).split()
 __all__ = list(_MOVED)  # resolved by __getattr__
 
 
-def moved(name: str, old: str, stacklevel: int = 2) -> Any:
-    """``smile_sb3.skills.dqn.<name>``, with a warning that ``old.<name>`` is deprecated."""
+def __getattr__(name: str) -> Any:
     if name not in _MOVED:
-        raise AttributeError(f"module {old!r} has no attribute {name!r}")
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
     from smile_sb3.skills import dqn  # deprecated path, resolved on first use (see above)
 
-    warnings.warn(
-        f"{old}.{name} moved to smile_sb3.skills.{name}; import it from there",
-        DeprecationWarning,
-        stacklevel=stacklevel + 1,
-    )
-    return getattr(dqn, name)
-
-
-def __getattr__(name: str) -> Any:
-    return moved(name, __name__)
+    return warn_moved(getattr(dqn, name), f"{__name__}.{name}", f"smile_sb3.skills.{name}")
