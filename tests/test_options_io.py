@@ -108,3 +108,92 @@ def test_saved_file_has_the_usual_mode(tmp_path: Path) -> None:
     finally:
         os.umask(umask)
     assert path.stat().st_mode & 0o777 == 0o644
+
+
+# --- files written by an earlier version ------------------------------------------------------
+DATA = Path(__file__).parent / "data"
+
+
+def _expected() -> dict:
+    import json
+
+    return json.loads((DATA / "expected.json").read_text(encoding="utf-8"))
+
+
+def _manifest(data: bytes) -> dict:
+    import io
+    import json
+
+    with zipfile.ZipFile(io.BytesIO(data)) as zf:
+        return json.loads(zf.read("manifest.json"))
+
+
+def test_tabular_file_written_by_main_loads_and_rewrites_byte_for_byte() -> None:
+    """tests/data/fourroom_tabular.zip was written by main 58ed1d1 (make_main_options.py)."""
+    data = (DATA / "fourroom_tabular.zip").read_bytes()
+    want = _expected()["fourroom_tabular"]
+    opts = OptionSet.load(DATA / "fourroom_tabular.zip", gym.make("smile_sb3/FourRoom-v0"))
+    assert opts.subgoals == want["subgoals"] == [23, 44]
+    assert [o.policy.tolist() for o in opts] == want["policies"]
+    assert [int(o.initiation.sum()) for o in opts] == want["initiation_sizes"]
+    assert [o.n_actions for o in opts] == [4, 5] and type(opts[0]) is Option
+    assert opts.to_bytes() == data  # the format is unchanged: same set, same bytes
+
+
+def test_network_file_written_by_main_loads_and_acts_the_same() -> None:
+    from smile_sb3.skills import NetworkOption
+
+    env = gym.make("FrozenLake-v1", is_slippery=False)
+    data = (DATA / "frozenlake_network.zip").read_bytes()
+    want = _expected()["frozenlake_network"]
+    opts = OptionSet.load(DATA / "frozenlake_network.zip", env)
+    assert opts.subgoals == want["subgoals"]
+    (opt,) = list(opts)
+    assert isinstance(opt, NetworkOption)
+    assert opt.policy.tolist() == want["policies"][0]
+    np.testing.assert_allclose(opt.q_values(np.int64(0)), want["q_values_state_0"][0], atol=1e-5)
+    assert [opt.act(s, np.int64(s)) for s in range(16)] == want["policies"][0]
+    old, new = _manifest(data), _manifest(opts.to_bytes())
+    for m in (old, new):
+        for entry in m["options"]:
+            entry["network"].pop("torch_version")
+            entry["files"].pop("q_net.pt")  # torch.save's bytes may differ between versions
+    assert new == old
+
+
+def test_unknown_option_kind_says_what_to_import(monkeypatch) -> None:
+    import io
+    import json
+
+    from smile_sb3 import options as options_module
+
+    data = (DATA / "frozenlake_network.zip").read_bytes()
+    monkeypatch.delitem(options_module._OPTION_KINDS, "network")
+    with pytest.raises(OptionsFileError, match="unknown option kind 'network'.*import smile_sb3"):
+        OptionSet.from_bytes(data)
+    monkeypatch.undo()
+    buf = io.BytesIO()
+    with zipfile.ZipFile(io.BytesIO(data)) as src, zipfile.ZipFile(buf, "w") as dst:
+        for name in src.namelist():
+            blob = src.read(name)
+            if name == "manifest.json":
+                manifest = json.loads(blob)
+                manifest["options"][0]["kind"] = "my-kind"
+                blob = json.dumps(manifest).encode()
+            dst.writestr(name, blob)
+    with pytest.raises(OptionsFileError, match="'my-kind'.*import the module that defines it"):
+        OptionSet.from_bytes(buf.getvalue())
+
+
+def test_register_option_kind_checks_its_argument() -> None:
+    from smile_sb3.options import option_kind, register_option_kind
+
+    with pytest.raises(TypeError, match="Option subclass"):
+        register_option_kind(int)  # type: ignore[arg-type]
+
+    class Clash(Option):
+        kind = "tabular"
+
+    with pytest.raises(ValueError, match="already registered"):
+        register_option_kind(Clash)
+    assert option_kind("tabular") is Option
