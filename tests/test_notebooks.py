@@ -1,4 +1,7 @@
-"""The example notebooks: stored without outputs, in sync with their generator, and runnable.
+"""The example notebooks: stored without outputs, in sync with their scripts, and runnable.
+
+Each notebook's source is a jupytext percent-format script, ``notebooks/NN_name.py`` (``# %%``
+cells), paired with ``NN_name.ipynb`` (``jupytext --sync notebooks/NN_name.py`` after an edit).
 
 Each notebook is executed in memory with nbclient (nothing is written back to the repo), in its
 own working directory (``tmp_path``: the files it writes land there), at the budget of its
@@ -8,7 +11,6 @@ interpreter (``sys.executable -m ipykernel_launcher``), whatever kernelspecs are
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import sys
 import time
@@ -18,6 +20,7 @@ import pytest
 
 nbformat = pytest.importorskip("nbformat")
 nbclient = pytest.importorskip("nbclient")
+jupytext = pytest.importorskip("jupytext")
 pytest.importorskip("ipykernel")
 
 from jupyter_client.kernelspec import KernelSpecManager  # noqa: E402
@@ -65,23 +68,29 @@ def test_parameter_cell_runs_the_small_budget(name: str) -> None:
     assert nb.cells[0].cell_type == "markdown"  # each notebook starts by saying what it does
 
 
-def test_notebooks_match_their_generator() -> None:
-    """``notebooks/_make_notebooks.py`` is the source; the committed files are its output."""
-    path = NOTEBOOK_DIR / "_make_notebooks.py"
-    spec = importlib.util.spec_from_file_location("_make_notebooks", path)
-    assert spec is not None and spec.loader is not None
-    gen = importlib.util.module_from_spec(spec)
-    dont_write, sys.dont_write_bytecode = sys.dont_write_bytecode, True  # no notebooks/__pycache__
-    try:
-        spec.loader.exec_module(gen)
-    finally:
-        sys.dont_write_bytecode = dont_write
-    built = gen.build()
-    assert sorted(built) == NOTEBOOKS
-    for name, nb in built.items():
-        assert (NOTEBOOK_DIR / name).read_text(encoding="utf-8") == gen.dumps(nb), (
-            f"{name} is out of date: run python notebooks/_make_notebooks.py"
-        )
+def test_each_notebook_has_its_script() -> None:
+    scripts = sorted(p.name for p in NOTEBOOK_DIR.glob("[0-9][0-9]_*.py"))
+    assert scripts == [n.replace(".ipynb", ".py") for n in NOTEBOOKS]
+    assert not (NOTEBOOK_DIR / "_make_notebooks.py").exists()
+
+
+@pytest.mark.parametrize("name", NOTEBOOKS)
+def test_notebook_and_script_are_in_sync(name: str) -> None:
+    """The ``.ipynb`` is the pairing of its script: same cells, both ways, text for text."""
+    script = NOTEBOOK_DIR / name.replace(".ipynb", ".py")
+    text = script.read_text(encoding="utf-8")
+    assert text.startswith("# ---\n# jupyter:\n#   jupytext:\n#     formats: ipynb,py:percent\n")
+    nb = _read(name)
+    assert nb.metadata["jupytext"]["formats"] == "ipynb,py:percent"
+    from_script = jupytext.reads(text, fmt="py:percent")
+    assert len(from_script.cells) == len(nb.cells), f"{name}: run jupytext --sync {script.name}"
+    for i, (mine, theirs) in enumerate(zip(from_script.cells, nb.cells)):
+        assert (mine.cell_type, mine.source, dict(mine.metadata)) == (
+            theirs.cell_type,
+            theirs.source,
+            dict(theirs.metadata),
+        ), f"{name} cell {i} differs from {script.name}: run jupytext --sync {script.name}"
+    assert jupytext.writes(nb, fmt="py:percent") == text, f"run jupytext --sync {script.name}"
 
 
 def _listing() -> list[str]:
