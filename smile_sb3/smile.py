@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import io
 import json
 import os
@@ -26,7 +27,7 @@ from smile_sb3.callbacks.development import (
 from smile_sb3.interest import choose_subgoal, get_local_interest, global_interest
 from smile_sb3.model import TransitionModel
 from smile_sb3.options import Option, OptionSet, OptionsFileError, atomic_write_bytes
-from smile_sb3.skills.base import AcquisitionSettings, SkillLearner, SkillTask
+from smile_sb3.skills.base import AcquiredSkill, AcquisitionSettings, SkillLearner, SkillTask
 from smile_sb3.skills.tabular import TabularSkillLearner
 from smile_sb3.spaces import StateIndexer
 from smile_sb3.wrappers.options_wrapper import OptionsWrapper
@@ -222,6 +223,14 @@ class SMILe:
                 f"smile_sb3.skills.SkillLearner), got {type(skill_learner).__name__}"
             )
         learner: SkillLearner = skill_learner or TabularSkillLearner()
+        try:
+            inspect.signature(learner.acquire).bind(None, 0)
+        except TypeError:
+            raise TypeError(
+                "skill_learner.acquire must take (task, seed) (see smile_sb3.skills.SkillLearner; "
+                "the earlier form (agent, subgoal, seed, visit_counts) is gone), got "
+                f"{type(learner).__name__}.acquire{inspect.signature(learner.acquire)}"
+            ) from None
         if option_termination not in getattr(learner, "option_terminations", ("subgoal",)):
             raise ValueError(
                 f"option_termination={option_termination!r} needs the tabular skill learner (it "
@@ -415,6 +424,11 @@ class SMILe:
         """
         task = SkillTask(self.env, self.options, self.indexer, subgoal, self.acquisition_settings)
         skill = self.skill_learner.acquire(task, seed)
+        if not isinstance(skill, AcquiredSkill):
+            raise TypeError(
+                f"{type(self.skill_learner).__name__}.acquire must return a "
+                f"smile_sb3.skills.AcquiredSkill, got {type(skill).__name__}"
+            )
         option, counts, steps = skill.option, skill.visit_counts, skill.steps
         counts = (
             counts[: option.n_states]
