@@ -278,7 +278,8 @@ class StartWalk(gym.Wrapper[Any, Any, Any, Any]):
     ) -> None:
         super().__init__(env)
         self.n_primitive = int(n_primitive)
-        self.max_steps = int(check_int(max_steps, "max_steps", 0))
+        check_int(max_steps, "max_steps", 0)
+        self.max_steps = int(max_steps)
         self.rng = np.random.default_rng([int(seed), _WALK_STREAM])
         self._index = indexer.index
         self.subgoal = subgoal
@@ -363,8 +364,8 @@ def make_acquisition_env(task: SkillTask, seed: int) -> AcquisitionEnv:
     counts = np.zeros(max(size, subgoal + 1), dtype=np.int64)
     counted = VisitCounter(base, indexer, counts)
     walk = StartWalk(counted, base.n_primitive, settings.start_walk, seed, indexer, subgoal)
-    task = SubgoalRewardWrapper(
+    rewarded = SubgoalRewardWrapper(
         walk, subgoal=subgoal, intrinsic_reward=settings.intrinsic_reward, extrinsic_weight=0.0
     )
-    limited = TimeLimit(task, max_episode_steps=settings.episode_steps)
+    limited = TimeLimit(rewarded, max_episode_steps=settings.episode_steps)
     return AcquisitionEnv(ReportMask(limited, base.action_masks), base, walk, counts)
