@@ -4,7 +4,6 @@ import smile_sb3.envs  # noqa: F401  (registers the environments)
 from smile_sb3.interest import global_interest, smile_local_interest
 from smile_sb3.model import TransitionModel
 from smile_sb3.options import Option, OptionSet, OptionsFileError
-from smile_sb3.skills import DQNSkillLearner, TabularSkillLearner  # registers option kinds
 from smile_sb3.smile import SMILe
 from smile_sb3.spaces import StateIndexer
 from smile_sb3.tabular import OptionQLearning
@@ -13,7 +12,6 @@ from smile_sb3.wrappers import OptionsWrapper, SubgoalRewardWrapper, Unavailable
 __version__ = "0.1.0"
 
 __all__ = [
-    "DQNSkillLearner",
     "Option",
     "OptionQLearning",
     "OptionSet",
@@ -22,7 +20,6 @@ __all__ = [
     "SMILe",
     "StateIndexer",
     "SubgoalRewardWrapper",
-    "TabularSkillLearner",
     "TransitionModel",
     "UnavailableOptionError",
     "__version__",

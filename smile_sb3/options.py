@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import importlib
 import io
 import json
 import os
@@ -23,6 +24,7 @@ __all__ = [
     "OptionSet",
     "OptionsFileError",
     "atomic_write_bytes",
+    "declare_option_kind",
     "option_kind",
     "register_option_kind",
     "resolve_path",
@@ -274,8 +276,23 @@ class Option:
 _OPTION_KINDS: dict[str, type[Option]] = {"tabular": Option}
 """The registry of option kinds: ``Option.kind`` -> class. A kind registers itself where it is
 defined (this module imports none of them); importing ``smile_sb3`` registers the built-in ones."""
-_BUILT_IN_KIND_MODULES = {"network": "smile_sb3.skills.dqn"}
-"""Where the built-in kinds other than ``"tabular"`` are defined (named in errors, not imported)."""
+_KIND_MODULES: dict[str, str] = {}
+"""Kinds declared by name (:func:`declare_option_kind`): the module whose import registers it."""
+
+
+def declare_option_kind(kind: str, module: str) -> None:
+    """Declare that importing ``module`` registers the option kind ``kind``.
+
+    For kinds whose module is costly to import (e.g. it loads torch): the first file holding
+    such options imports ``module``, which registers the kind. The declaring package names the
+    module; this one imports only what it is told to.
+
+    Example:
+        >>> declare_option_kind("network", "smile_sb3.skills.dqn")  # what smile_sb3.skills does
+    """
+    if not isinstance(kind, str) or not kind or not isinstance(module, str) or not module:
+        raise TypeError(f"kind and module must be non-empty strs, got {kind!r}, {module!r}")
+    _KIND_MODULES[kind] = module
 
 
 def register_option_kind(cls: type[Option]) -> type[Option]:
@@ -313,6 +330,8 @@ def register_option_kind(cls: type[Option]) -> type[Option]:
 def option_kind(kind: str, source: str = "options") -> type[Option]:
     """The class registered for ``kind``; an :class:`OptionsFileError` saying what to import.
 
+    A kind declared with :func:`declare_option_kind` is registered by importing its module.
+
     Example:
         >>> option_kind("tabular") is Option
         True
@@ -320,17 +339,27 @@ def option_kind(kind: str, source: str = "options") -> type[Option]:
     cls = _OPTION_KINDS.get(kind)
     if cls is not None:
         return cls
-    module = _BUILT_IN_KIND_MODULES.get(kind)
-    where = (
-        f"import {module} (importing smile_sb3 does it)"
-        if module is not None
-        else "import the module that defines it (it registers the kind with "
-        "smile_sb3.options.register_option_kind)"
-    )
-    raise OptionsFileError(
-        f"{source}: unknown option kind {kind!r} (known: {', '.join(sorted(_OPTION_KINDS))}): "
-        f"{where} before loading"
-    )
+    module = _KIND_MODULES.get(kind)
+    if module is None:
+        raise OptionsFileError(
+            f"{source}: unknown option kind {kind!r} (known: {', '.join(sorted(_OPTION_KINDS))}): "
+            "import the module that defines it (it registers the kind with "
+            "smile_sb3.options.register_option_kind) before loading"
+        )
+    try:
+        importlib.import_module(module)  # the declared module registers the kind
+    except ImportError as exc:
+        raise OptionsFileError(
+            f"{source}: option kind {kind!r} is defined in {module}, which failed to import "
+            f"({exc}): install what it needs"
+        ) from exc
+    cls = _OPTION_KINDS.get(kind)
+    if cls is None:
+        raise OptionsFileError(
+            f"{source}: option kind {kind!r} is declared to be defined in {module}, but importing "
+            f"it did not register the kind: import the module that defines it before loading"
+        )
+    return cls
 
 
 def _class_name(cls: type) -> str:

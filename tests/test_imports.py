@@ -56,7 +56,7 @@ FORWARDS = {
     ("smile_sb3.smdp_dqn.skill_learner", "smile_sb3.skills.dqn"),
     ("smile_sb3.smdp_dqn", "smile_sb3.skills.dqn"),
 }
-"""(module, target) of the deprecated forwards in module ``__getattr__`` functions."""
+"""(module, target) of the deprecated forwards: upward imports in module ``__getattr__``."""
 
 
 @dataclass(frozen=True)
@@ -219,25 +219,33 @@ def test_every_module_has_a_floor() -> None:
     assert not missing, f"place these modules on a floor in tests/test_imports.py: {missing}"
 
 
+def _is_listed_forward(e: Edge) -> bool:
+    return e.forward and (e.source, e.target) in FORWARDS
+
+
+def _runs_up(e: Edge) -> bool:
+    src, dst = floor_of(e.source), floor_of(e.target)
+    assert src is not None and dst is not None, e
+    return dst < src
+
+
 def test_no_import_runs_up_a_floor() -> None:
-    upward = []
-    for e in all_edges():
-        if e.forward:
-            continue
-        src, dst = floor_of(e.source), floor_of(e.target)
-        assert src is not None and dst is not None
-        if dst < src:
-            upward.append(f"{e.source}:{e.line} imports {e.target} (floor {src} -> {dst})")
+    upward = [
+        f"{e.source}:{e.line} imports {e.target} (floor {floor_of(e.source)} -> "
+        f"{floor_of(e.target)})"
+        for e in all_edges()
+        if _runs_up(e) and not _is_listed_forward(e)
+    ]
     assert not upward, "imports from a lower floor to a higher one:\n" + "\n".join(upward)
 
 
 def test_no_import_circle() -> None:
-    cycle = find_cycle([e for e in all_edges() if not e.forward])
+    cycle = find_cycle([e for e in all_edges() if not _is_listed_forward(e)])
     assert cycle is None, "import circle: " + " -> ".join(cycle or [])
 
 
 def test_the_deprecated_forwards_are_the_listed_ones() -> None:
-    forwards = {(e.source, e.target) for e in all_edges() if e.forward}
+    forwards = {(e.source, e.target) for e in all_edges() if e.forward and _runs_up(e)}
     assert forwards == FORWARDS
 
 

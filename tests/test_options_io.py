@@ -161,28 +161,52 @@ def test_network_file_written_by_main_loads_and_acts_the_same() -> None:
     assert new == old
 
 
-def test_unknown_option_kind_says_what_to_import(monkeypatch) -> None:
+def _with_kind(data: bytes, kind: str) -> bytes:
     import io
     import json
 
-    from smile_sb3 import options as options_module
-
-    data = (DATA / "frozenlake_network.zip").read_bytes()
-    monkeypatch.delitem(options_module._OPTION_KINDS, "network")
-    with pytest.raises(OptionsFileError, match="unknown option kind 'network'.*import smile_sb3"):
-        OptionSet.from_bytes(data)
-    monkeypatch.undo()
     buf = io.BytesIO()
     with zipfile.ZipFile(io.BytesIO(data)) as src, zipfile.ZipFile(buf, "w") as dst:
         for name in src.namelist():
             blob = src.read(name)
             if name == "manifest.json":
                 manifest = json.loads(blob)
-                manifest["options"][0]["kind"] = "my-kind"
+                manifest["options"][0]["kind"] = kind
                 blob = json.dumps(manifest).encode()
             dst.writestr(name, blob)
+    return buf.getvalue()
+
+
+def test_network_kind_loads_after_import_smile_sb3_alone() -> None:
+    """Importing smile_sb3 declares the built-in kinds; the module defining one loads on use."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, gymnasium as gym, smile_sb3\n"
+        "assert 'smile_sb3.skills.dqn' not in sys.modules\n"
+        f"opts = smile_sb3.OptionSet.load({str(DATA / 'frozenlake_network.zip')!r}, "
+        "gym.make('FrozenLake-v1', is_slippery=False))\n"
+        "print(type(opts[0]).__module__, type(opts[0]).__name__)\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=False, timeout=300)  # fmt: skip
+    assert res.returncode == 0, res.stderr[-2000:]
+    assert res.stdout.split() == ["smile_sb3.skills.dqn", "NetworkOption"]
+
+
+def test_unknown_option_kind_says_what_to_import(monkeypatch) -> None:
+    from smile_sb3 import options as options_module
+
+    data = (DATA / "frozenlake_network.zip").read_bytes()
     with pytest.raises(OptionsFileError, match="'my-kind'.*import the module that defines it"):
-        OptionSet.from_bytes(buf.getvalue())
+        OptionSet.from_bytes(_with_kind(data, "my-kind"))
+    monkeypatch.setitem(options_module._KIND_MODULES, "my-kind", "smile_sb3.spaces")
+    with pytest.raises(OptionsFileError, match="defined in smile_sb3.spaces, but importing it did"):
+        OptionSet.from_bytes(_with_kind(data, "my-kind"))
+    monkeypatch.setitem(options_module._KIND_MODULES, "my-kind", "no_such_module_for_a_kind")
+    with pytest.raises(OptionsFileError, match="no_such_module_for_a_kind, which failed to import"):
+        OptionSet.from_bytes(_with_kind(data, "my-kind"))
 
 
 def test_register_option_kind_checks_its_argument() -> None:
