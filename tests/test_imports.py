@@ -12,6 +12,11 @@ is an import), and so does a module name passed as a string to ``importlib.impor
 only, they never run) and the implicit import of a parent package. Modules may import each
 other within a floor as long as no circle forms.
 
+The option-kind registry (``smile_sb3.options``) names none of its clients: a package declares
+the module of a kind (``smile_sb3.skills`` declares ``"network"`` -> ``smile_sb3.skills.dqn``,
+which it also imports itself on first use) and the registry imports that module when a file
+needs it, once every module has loaded.
+
 The one exception is a deprecated name forwarded by a module ``__getattr__`` to where it moved
 (resolved on first use, so nothing circles while modules load); the forwards are listed below,
 so that a new one is a decision, and the old paths are checked to give the moved objects.
