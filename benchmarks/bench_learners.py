@@ -26,6 +26,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import sys
 import time
 from typing import Any
 
@@ -42,10 +43,11 @@ from smile_sb3.experiments.four_room import (
     learn_goal,
 )
 from smile_sb3.options import OptionSet
+from smile_sb3.tabular import PAPER_LITERAL
 
 #: The five rows of the issue's table: OptionQLearning flags.
 ROWS: dict[str, dict[str, Any]] = {
-    "SMDP Q-learning (paper)": {"interrupt": False, "intra_option": False, "tie_break": "random"},
+    "SMDP Q-learning (paper)": PAPER_LITERAL,
     "+ interruption": {"interrupt": True, "intra_option": False, "tie_break": "random"},
     "+ intra-option (Macro-Q)": {"interrupt": False, "intra_option": True, "tie_break": "random"},
     "interruption + Macro-Q": {"interrupt": True, "intra_option": True, "tie_break": "random"},
@@ -154,9 +156,9 @@ def speed(args: argparse.Namespace) -> dict[str, Any]:
     options = _decode(develop_smile(base, 0)["options"])
     variants: dict[str, dict[str, Any]] = {
         "plain (paper)": ROWS["SMDP Q-learning (paper)"],
-        "interrupt": {"interrupt": True},
-        "intra_option": {"intra_option": True},
-        "tie_break=primitives": {"tie_break": "primitives"},
+        "interrupt": {**PAPER_LITERAL, "interrupt": True},
+        "intra_option": {**PAPER_LITERAL, "intra_option": True},
+        "tie_break=primitives": {**PAPER_LITERAL, "tie_break": "primitives"},
         "all three": ROWS["both + primitive ties"],
     }
     out: dict[str, Any] = {}
@@ -172,9 +174,7 @@ def speed(args: argparse.Namespace) -> dict[str, Any]:
                 n = run_task("python", cfg, options, goal, 1000 + rep)
                 best[name] = max(best[name], n / max(time.process_time() - t, 1e-9))
         plain = best["plain (paper)"]
-        out[workload] = {
-            k: {"steps_per_s": v, "cost_vs_plain": plain / v} for k, v in best.items()
-        }
+        out[workload] = {k: {"steps_per_s": v, "cost_vs_plain": plain / v} for k, v in best.items()}
     return out
 
 
@@ -198,22 +198,32 @@ def main() -> None:
         print(f"  {workload} (epsilon {0.2 if workload == 'learning' else 1.0}):")
         for name, v in rows.items():
             print(f"    {name:22s} {v['steps_per_s']:>10,.0f}/s   cost x{v['cost_vs_plain']:.2f}")
+    sys.stdout.flush()
     if not args.speed_only:
-        results["table"] = tab = table(args)
-        print(f"\nTable 1 ratios, {args.goals} goals x {args.seeds} development seeds, engine "
-              f"{args.engine} (per seed: mean or max over goals; then the mean over seeds)")
-        for mp in args.maps:
+        print(
+            f"\nTable 1 ratios, {args.goals} goals x {args.seeds} development seeds, engine "
+            f"{args.engine} (per seed: mean or max over goals; then the mean over seeds)"
+        )
+        results["table"] = {}
+        for mp in args.maps:  # one map at a time, printed as soon as it is done
+            tab = table(argparse.Namespace(**{**vars(args), "maps": [mp]}))
+            results["table"][mp] = tab[mp]
+            results["table"][f"timing_{mp}"] = t = tab["timing"]
             print(f"\n{mp} (Q-learning mean {tab[mp]['q_learning_mean']:,.0f} steps)")
             print("| task learner | SMILe/Q mean | SMILe/Q max | Random/Q mean | Random/Q max |")
             print("|---|---|---|---|---|")
             for row in ROWS:
                 e = tab[mp][row]
-                print(f"| {row} | {e['smile/q_mean']:.2f} | {e['smile/q_max']:.2f} | "
-                      f"{e['random/q_mean']:.2f} | {e['random/q_max']:.2f} |")
-        t = tab["timing"]
-        print(f"\ndevelopment {t['development_s']:.0f} s; tasks {t['tasks_s']:.0f} s, "
-              f"{t['task_primitive_steps']:,} primitive steps "
-              f"({t['task_primitive_steps_per_s']:,.0f}/s)")
+                print(
+                    f"| {row} | {e['smile/q_mean']:.2f} | {e['smile/q_max']:.2f} | "
+                    f"{e['random/q_mean']:.2f} | {e['random/q_max']:.2f} |"
+                )
+            print(
+                f"development {t['development_s']:.0f} s; tasks {t['tasks_s']:.0f} s, "
+                f"{t['task_primitive_steps']:,} primitive steps "
+                f"({t['task_primitive_steps_per_s']:,.0f}/s)",
+                flush=True,
+            )
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(results, fh, indent=1)

@@ -256,7 +256,10 @@ QUICKSTART = [
         ## 6. Train on the task with the skills
 
         The task is FrozenLake's own reward (1 at the goal). `OptionQLearning` is tabular SMDP
-        Q-learning (Eq. 3), shaped like an SB3 model: `learn(total_timesteps)` (decisions: an
+        Q-learning (Eq. 3), by default with interruption, intra-option learning and greedy ties
+        broken among primitives first (`OptionQLearning(task, **PAPER_LITERAL)`, from
+        `smile_sb3.tabular`, is the paper's learner), shaped like an SB3 model:
+        `learn(total_timesteps)` (decisions: an
         option execution counts as one, as one `env.step` does in SB3), `predict`, `save`,
         `load`, `q_table`; `num_primitive_steps` counts the env's own steps. We train one learner
         with primitives only and one with primitives + the SMILe options, same seed and number of
@@ -483,7 +486,9 @@ FOUR_ROOM = [
         ## 2. The protocol: Table 1, Fig. 3 and learning curves
 
         `FourRoomConfig` is a dataclass with one documented field per choice (its defaults are
-        the paper's protocol); `run(cfg)` develops the SMILe and Random option sets, draws the
+        the paper's protocol, except the task learner, which follows `OptionQLearning`'s
+        defaults: `paper_literal=True` gives the paper's); `run(cfg)` develops the SMILe and
+        Random option sets, draws the
         goals, runs every (seed, goal, method) task with a seed derived from
         `(seed, dev seed, goal, method)` (results do not depend on `jobs`), and writes
         `results.json`, `table.md` and option files to `cfg.out`. Here the figures are drawn
@@ -694,7 +699,8 @@ PLAYWORLD = [
 
         `PlayworldConfig` holds every choice (defaults: the paper's, plus documented choices of
         ours, e.g. `option_rule="learned"`: an option starts and runs only where its acquisition
-        learned a value). `run_seed((cfg, i))` does one full run and returns a JSON-able dict;
+        learned a value, and stage two's learners with `OptionQLearning`'s defaults;
+        `paper_literal=True` gives the paper's). `run_seed((cfg, i))` does one full run and returns a JSON-able dict;
         `run(cfg)` runs `cfg.seeds` of them (in parallel with `jobs`), writes `results.json`,
         `summary.md` and the figures (also `smile-sb3 reproduce playworld`). Here we call
         `run_seed` and draw the figures inline.

@@ -28,13 +28,24 @@ from smile_sb3.options import atomic_write_bytes, resolve_path
 from smile_sb3.spaces import shared_indexer
 from smile_sb3.wrappers.options_wrapper import check_gamma
 
-__all__ = ["TIE_BREAKS", "OptionQLearning"]
+__all__ = ["DEFAULT_MECHANISMS", "PAPER_LITERAL", "TIE_BREAKS", "OptionQLearning"]
 
 
 _RAND_BATCH = 8192
 
 #: The values of ``OptionQLearning(tie_break=...)``.
 TIE_BREAKS = ("random", "primitives", "first")
+
+#: OptionQLearning's defaults for the three mechanisms, chosen by the measurements of
+#: ``benchmarks/bench_learners.py`` (README, "Task learners").
+DEFAULT_MECHANISMS: dict[str, Any] = {
+    "interrupt": True,
+    "intra_option": True,
+    "tie_break": "primitives",
+}
+
+#: The paper's task learner: SMDP Q-learning (Eq. 3), options run to their end, random ties.
+PAPER_LITERAL: dict[str, Any] = {"interrupt": False, "intra_option": False, "tie_break": "random"}
 
 
 def _check_bool(x: Any, name: str) -> bool:
@@ -146,9 +157,12 @@ class OptionQLearning:
     ``k = 1``). Exploration is epsilon-greedy over the available actions (``action_masks()``).
     The rates' defaults are the paper's Playworld parameters.
 
-    Three mechanisms from the options framework (``docs``: LEARNERS.md), in any combination;
-    with all three off (``interrupt=False, intra_option=False, tie_break="random"``) this is the
-    paper's learner, SMDP Q-learning with random ties:
+    Three mechanisms from the options framework, in any combination. By default all three are
+    on (``interrupt=True, intra_option=True, tie_break="primitives"``: on Four-Room they make
+    options speed learning up instead of slowing it down; README, "Task learners"). With all
+    three off, ``OptionQLearning(env, **PAPER_LITERAL)`` (``interrupt=False,
+    intra_option=False, tie_break="random"``), this is the paper's learner: SMDP Q-learning,
+    options run to their end, random ties.
 
     - ``interrupt`` (Sutton, Precup & Singh 1999, section 5): after every primitive step of a
       running option ``o`` that has not terminated, ``o`` stops in the state ``s`` reached if
@@ -218,9 +232,9 @@ class OptionQLearning:
         verbose: int = 0,
         tensorboard_log: str | None = None,
         stats_window_size: int = 100,
-        interrupt: bool = False,
-        intra_option: bool = False,
-        tie_break: str = "random",
+        interrupt: bool = True,
+        intra_option: bool = True,
+        tie_break: str = "primitives",
     ) -> None:
         if not isinstance(env, gym.Env):
             raise TypeError(f"env must be a gymnasium.Env (not a VecEnv), got {type(env).__name__}")

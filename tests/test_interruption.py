@@ -188,7 +188,8 @@ def test_learner_without_interrupt_runs_options_to_the_end() -> None:
     from smile_sb3 import OptionQLearning
 
     w = chain([right(5)])
-    model = OptionQLearning(w, learning_rate=1.0, exploration_rate=0.0, gamma=0.5, seed=0)
+    model = OptionQLearning(w, learning_rate=1.0, exploration_rate=0.0, gamma=0.5, seed=0,
+                            interrupt=False)
     q = np.zeros((6, 3))
     q[0, 2] = 10.0
     q[2] = [1.0, 0.0, 0.0]
@@ -204,7 +205,7 @@ def test_learner_replaces_a_user_hook_with_a_warning_and_keeps_it_otherwise() ->
         return False
 
     w = chain([right(5)], interrupt=mine)
-    OptionQLearning(w, gamma=0.5, seed=0)
+    OptionQLearning(w, gamma=0.5, seed=0, interrupt=False)
     assert w.interrupt is mine
     with pytest.warns(UserWarning, match="replaces the env's interrupt hook"):
         model = OptionQLearning(w, gamma=0.5, seed=0, interrupt=True)

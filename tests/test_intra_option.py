@@ -104,45 +104,34 @@ def test_masks_never_touched_outside_initiation_sets(interrupt: bool, intra: boo
         assert np.any(q[o.initiation, 4 + j] != 0.25)  # ... and learned inside
 
 
+def _one_decision(row: list[float], seed: int, tie_break: str) -> OptionQLearning:
+    model = OptionQLearning(nested_chain(), learning_rate=0.5, exploration_rate=0.0, gamma=0.5,
+                            seed=seed, interrupt=False, intra_option=False, tie_break=tie_break)
+    q = np.zeros((6, 5))
+    q[0] = row
+    model.q_table = q
+    model.learn(1)
+    return model
+
+
 def test_tie_break_primitives_picks_a_tied_primitive() -> None:
-    w = nested_chain()
+    tied = [0.0, 2.0, 2.0, 2.0, 0.0]  # right tied with o0 and o1
     for seed in range(20):
-        model = OptionQLearning(w, learning_rate=0.5, exploration_rate=0.0, gamma=0.5,
-                                seed=seed, tie_break="primitives")
-        q = np.zeros((6, 5))
-        q[0] = [0.0, 2.0, 2.0, 2.0, 0.0]  # right tied with o0 and o1
-        model.q_table = q
-        model.learn(1)
+        model = _one_decision(tied, seed, "primitives")
         assert model.num_primitive_steps == 1 and model.q_table[0, 1] == 1.5
-    # only options tied: one of them
+    # only options tied: one of them, each sometimes
     chosen = set()
     for seed in range(20):
-        model = OptionQLearning(w, learning_rate=0.5, exploration_rate=0.0, gamma=0.5,
-                                seed=seed, tie_break="primitives")
-        q = np.zeros((6, 5))
-        q[0] = [0.0, 0.0, 1.0, 1.0, 0.0]
-        model.q_table = q
-        model.learn(1)
-        chosen.add(int(np.flatnonzero(model.q_table[0] != q[0])[0]))
+        model = _one_decision([0.0, 0.0, 4.0, 4.0, 0.0], seed, "primitives")
+        chosen.add(int(np.flatnonzero(model.q_table[0] != [0.0, 0.0, 4.0, 4.0, 0.0])[0]))
     assert chosen == {2, 3}
     # "random" draws options among the ties too; "first" takes the lowest id
-    picked_options = 0
-    for seed in range(20):
-        model = OptionQLearning(w, learning_rate=0.5, exploration_rate=0.0, gamma=0.5, seed=seed)
-        q = np.zeros((6, 5))
-        q[0] = [0.0, 1.0, 1.0, 1.0, 0.0]
-        model.q_table = q
-        model.learn(1)
-        picked_options += model.num_primitive_steps > 1
-    assert picked_options > 0
-    model = OptionQLearning(w, learning_rate=0.5, exploration_rate=0.0, gamma=0.5, seed=0,
-                            tie_break="first")
-    q = np.zeros((6, 5))
-    q[0] = [0.0, 2.0, 2.0, 2.0, 0.0]
-    model.q_table = q
-    assert int(model.predict(0, deterministic=True)[0]) == 1
-    model.learn(1)
+    assert any(_one_decision(tied, seed, "random").num_primitive_steps > 1 for seed in range(20))
+    model = _one_decision(tied, 0, "first")
     assert model.num_primitive_steps == 1 and model.q_table[0, 1] == 1.5
+    first = OptionQLearning(nested_chain(), gamma=0.5, seed=0, tie_break="first")
+    first.q_table = np.array([tied] + [[0.0] * 5] * 5)
+    assert int(first.predict(0, deterministic=True)[0]) == 1
 
 
 def test_predict_prefers_tied_primitives() -> None:

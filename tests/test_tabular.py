@@ -15,6 +15,7 @@ from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 from smile_sb3 import Option, OptionQLearning, OptionSet, OptionsWrapper
+from smile_sb3.tabular import PAPER_LITERAL
 
 
 def _option_env(gamma: float = 0.9, init: np.ndarray | None = None) -> OptionsWrapper:
@@ -25,7 +26,8 @@ def _option_env(gamma: float = 0.9, init: np.ndarray | None = None) -> OptionsWr
 
 def test_eq3_by_hand_with_option() -> None:
     env = _option_env(gamma=0.9)
-    model = OptionQLearning(env, learning_rate=0.5, exploration_rate=0.0, gamma=0.9, seed=0)
+    model = OptionQLearning(env, learning_rate=0.5, exploration_rate=0.0, gamma=0.9, seed=0,
+                            **PAPER_LITERAL)  # Eq. 3 alone
     q = np.zeros((6, 3))
     q[0, 2] = 1.0  # make the option the greedy choice in state 0
     q[3] = [4.0, 2.0, -1.0]
@@ -42,7 +44,9 @@ def test_bootstrap_max_over_available_actions_only() -> None:
     # the option can start only in states 0 and 1: in state 3 its (large) value must be ignored
     init = np.array([True, True, False, False, False, False])
     env = _option_env(gamma=0.9, init=init)
-    model = OptionQLearning(env, learning_rate=1.0, exploration_rate=0.0, gamma=0.9, seed=0)
+    # the paper's learner: the option runs on outside its initiation set (no interruption)
+    model = OptionQLearning(env, learning_rate=1.0, exploration_rate=0.0, gamma=0.9, seed=0,
+                            **PAPER_LITERAL)
     q = np.zeros((6, 3))
     q[0, 2] = 1.0
     q[3] = [1.0, 2.0, 100.0]

@@ -101,7 +101,7 @@ def task_learner_kwargs(cfg: Any) -> dict[str, Any]:
         ...                        paper_literal=True))
         {'interrupt': False, 'intra_option': False, 'tie_break': 'random'}
     """
-    from smile_sb3.tabular import TIE_BREAKS
+    from smile_sb3.tabular import PAPER_LITERAL, TIE_BREAKS
 
     for name in ("interrupt", "intra_option", "paper_literal"):
         v = getattr(cfg, name)
@@ -110,7 +110,7 @@ def task_learner_kwargs(cfg: Any) -> dict[str, Any]:
     if cfg.tie_break not in TIE_BREAKS:
         raise ValueError(f"tie_break must be one of {', '.join(TIE_BREAKS)}, got {cfg.tie_break!r}")
     if cfg.paper_literal:
-        return {"interrupt": False, "intra_option": False, "tie_break": "random"}
+        return dict(PAPER_LITERAL)
     return {
         "interrupt": cfg.interrupt,
         "intra_option": cfg.intra_option,

@@ -56,7 +56,7 @@ from smile_sb3.experiments._common import (
 )
 from smile_sb3.options import OptionSet, atomic_write_bytes
 from smile_sb3.smile import SMILe
-from smile_sb3.tabular import TIE_BREAKS, OptionQLearning
+from smile_sb3.tabular import DEFAULT_MECHANISMS, TIE_BREAKS, OptionQLearning
 from smile_sb3.wrappers.options_wrapper import OptionsWrapper
 
 __all__ = [
@@ -117,11 +117,11 @@ class FourRoomConfig:
     """alpha of the task learners (the paper's Playworld value)"""
     exploration_rate: float = 0.2
     """epsilon of the task learners (the paper's Playworld value)"""
-    interrupt: bool = False
+    interrupt: bool = DEFAULT_MECHANISMS["interrupt"]
     """task learners: interrupt options where another action is worth more (Sutton et al. 5)"""
-    intra_option: bool = False
+    intra_option: bool = DEFAULT_MECHANISMS["intra_option"]
     """task learners: learn from the primitive steps inside options (Macro-Q, intra-option)"""
-    tie_break: str = "random"
+    tie_break: str = DEFAULT_MECHANISMS["tie_break"]
     """task learners: greedy ties 'random', 'primitives' (primitives first) or 'first'"""
     paper_literal: bool = False
     """task learners: the paper's SMDP Q-learning with random ties (overrides the three above)"""

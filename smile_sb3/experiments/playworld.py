@@ -68,7 +68,7 @@ from smile_sb3.experiments._common import (
 )
 from smile_sb3.options import Option, OptionSet, atomic_write_bytes
 from smile_sb3.smile import SMILe
-from smile_sb3.tabular import TIE_BREAKS, OptionQLearning
+from smile_sb3.tabular import DEFAULT_MECHANISMS, TIE_BREAKS, OptionQLearning
 from smile_sb3.wrappers.options_wrapper import OptionsWrapper
 
 __all__ = ["PlayworldConfig", "add_cli", "run", "run_seed"]
@@ -144,11 +144,11 @@ class PlayworldConfig:
     """epsilon of both learners (paper)."""
     gamma: float = 0.95
     """Discount of both learners and of SMILe (paper)."""
-    interrupt: bool = False
+    interrupt: bool = DEFAULT_MECHANISMS["interrupt"]
     """Stage-two learners: interrupt options where another action is worth more."""
-    intra_option: bool = False
+    intra_option: bool = DEFAULT_MECHANISMS["intra_option"]
     """Stage-two learners: learn from the primitive steps inside options (Macro-Q)."""
-    tie_break: str = "random"
+    tie_break: str = DEFAULT_MECHANISMS["tie_break"]
     """Stage-two learners: greedy ties 'random', 'primitives' (primitives first) or 'first'."""
     paper_literal: bool = False
     """Stage-two learners: the paper's SMDP Q-learning with random ties (overrides the three)."""
