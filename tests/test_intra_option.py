@@ -204,8 +204,10 @@ def test_episode_returns_are_undiscounted(tmp_path: Path) -> None:
     q[0, 2] = 1.0  # the option in 0, then primitives
     q[:, 0] = -1.0
     model.q_table = q
-    model.set_logger(configure(str(tmp_path), ["csv"]))
+    logger = configure(str(tmp_path), ["csv"])
+    model.set_logger(logger)
     model.learn(10, max_episodes=1, log_interval=1)
+    logger.close()
     assert model.episode_returns == [6.0]  # 1 + 2 + 3
     assert model.episode_discounted_returns == [pytest.approx(1 + 0.5 * 2 + 0.25 * 3)]
     header, row = (tmp_path / "progress.csv").read_text().splitlines()[:2]

@@ -414,7 +414,7 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         return self._obs, self._ret, self._term, self._trunc, info
 
     def _recorded_primitive(self, a: int) -> tuple[Any, float, bool, bool, dict[str, Any]]:
-        s = self.state
+        s = self._state if self._state is not None else self.state
         obs, r, term, trunc, info = self._inner_step(a)
         self._obs = obs
         s2 = self._state = self.indexer.index(obs)
@@ -425,10 +425,13 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         info["option_interrupted"] = False
         info["option_stop"] = "primitive"
         info["option_reward_sum"] = r
-        info["primitive_transitions"] = [PrimitiveTransition(s, a, r, s2, bool(term), ())]
+        term = bool(term)
+        info["primitive_transitions"] = [
+            _new_transition(PrimitiveTransition, (s, a, r, s2, term, ()))
+        ]
         if term or trunc:
             info["action_mask"] = self._current_mask()
-        return obs, r, bool(term), bool(trunc), info
+        return obs, r, term, bool(trunc), info
 
     def _stop_reason(self) -> str:
         """Why the option execution that just ended stopped (the precedence of the docs)."""
