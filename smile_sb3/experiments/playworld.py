@@ -15,7 +15,10 @@
    the same learner over the primitives plus the SMILe options. Each faces tasks 1 to 5 in turn,
    ``task_episodes`` (1,000) episodes each; the reward is switched with
    ``env.get_wrapper_attr("set_task")`` between two ``learn(..., max_episodes=1000,
-   reset_num_timesteps=False)`` calls, so the Q table carries over (no restart).
+   reset_num_timesteps=False)`` calls, so the Q table carries over (no restart). Both have
+   ``OptionQLearning``'s defaults (interruption, intra-option learning, primitive-first ties);
+   ``paper_literal=True`` (``--paper-literal``) gives the paper's SMDP Q-learning with random
+   ties, the learner of the committed results in ``benchmarks/results/playworld``.
 
 Options (our rule, ``option_rule="learned"``, the default; ``"smile"`` switches it off): an
 option starts only in states where its acquisition phase learned a positive value, and stops
