@@ -202,7 +202,10 @@ print(path, loaded == options)
 # ## 6. Train on the task with the skills
 #
 # The task is FrozenLake's own reward (1 at the goal). `OptionQLearning` is tabular SMDP
-# Q-learning (Eq. 3), shaped like an SB3 model: `learn(total_timesteps)` (decisions: an
+# Q-learning (Eq. 3), by default with interruption, intra-option learning and greedy ties
+# broken among primitives first (`OptionQLearning(task, **PAPER_LITERAL)`, from
+# `smile_sb3.tabular`, is the paper's learner), shaped like an SB3 model:
+# `learn(total_timesteps)` (decisions: an
 # option execution counts as one, as one `env.step` does in SB3), `predict`, `save`,
 # `load`, `q_table`; `num_primitive_steps` counts the env's own steps. We train one learner
 # with primitives only and one with primitives + the SMILe options, same seed and number of
