@@ -51,6 +51,10 @@ class TabularSkillLearner:
             exploration_rate=settings.exploration_rate,
             gamma=settings.gamma,
             seed=seed,
+            # skill acquisition keeps the paper's learner (and the development random streams)
+            interrupt=False,
+            intra_option=False,
+            tie_break="random",
         )
         # every episode ends (subgoal or TimeLimit) within episode_steps decisions
         model.learn(
