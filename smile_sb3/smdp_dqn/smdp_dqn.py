@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import warnings
+from copy import deepcopy
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
@@ -13,6 +14,7 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecEnvWrapper
 from stable_baselines3.common.type_aliases import (
     DictReplayBufferSamples,
     GymEnv,
@@ -32,6 +34,7 @@ from smile_sb3.smdp_dqn.buffers import (
     SMDPReplayBufferSamples,
     _validate_smdp_args,
 )
+from smile_sb3.smdp_dqn.interruption import QNetworkInterrupt
 from smile_sb3.smdp_dqn.policies import (
     CnnPolicy,
     MaskableDQNPolicy,
@@ -87,6 +90,34 @@ class SMDPDQN(DQN):
     for truncations (a terminated transition's bootstrap is multiplied by ``1 - done = 0``); a
     one-time warning says so when it happens.
 
+    Interruption (``interrupt=True``; Sutton, Precup and Singh 1999, section 5): after every
+    primitive step of a running top-level option ``o`` (that did not end the episode, reach
+    ``max_option_steps`` or terminate ``o``), the option stops at the state ``s`` reached if
+    ``s`` is outside ``o``'s initiation set or ``Q(s, o) < max_{a available at s} Q(s, a)``
+    (ties do not interrupt); the decision is then the partial SMDP transition. The *online*
+    Q-network decides (the one that makes the greedy decisions), through a
+    :class:`~smile_sb3.smdp_dqn.interruption.QNetworkInterrupt` hook installed in every env
+    with ``env_method("set_interrupt", hook)``, which holds a CPU copy of the network. Its
+    weights are synced after every :meth:`train` call, i.e. whenever gradient steps change them
+    (every ``train_freq`` decisions). With a ``DummyVecEnv`` the hooks share one CPU copy,
+    updated in place; with a ``SubprocVecEnv`` (or any other VecEnv) the hook is sent to the
+    workers again at each sync. Interruption starts with the first gradient step: during the
+    ``learning_starts`` warm-up (uniform random decisions, untrained network) options run to
+    their end. The hooks stay installed after :meth:`learn`; :meth:`interrupt_hook` makes one
+    for another env (``eval_env.set_interrupt(model.interrupt_hook())``). Needs
+    :class:`~smile_sb3.OptionsWrapper` envs whose observations are the network's (no
+    observation-changing wrapper above them, no ``VecNormalize(norm_obs=True)``).
+
+    Intra-option learning (``intra_option=True``; Macro-Q, McGovern and Sutton 1998): every
+    primitive step taken inside an option enters the replay buffer as a one-step transition
+    ``(s_t, a_t, r_t, s_{t+1})`` (discount ``gamma``, mask of ``s_{t+1}``, ``done`` only on the
+    step that ends the episode), before the option's SMDP transition (discount ``gamma**k``).
+    SMDPDQN switches the wrappers' ``record_primitives`` on and maps the recorded state ids back
+    to observations and masks with the wrapper's ``StateIndexer`` and ``availability``. The
+    replay buffer then holds one column (``n_envs=1``; each env's transitions in the order
+    they were taken, same capacity ``buffer_size``), and ``optimize_memory_usage`` is not
+    supported.
+
     Args:
         policy: Policy class or alias (``"MlpPolicy"``, ``"CnnPolicy"``, ``"MultiInputPolicy"``);
             must be a :class:`~smile_sb3.smdp_dqn.policies.MaskableDQNPolicy`.
@@ -116,12 +147,18 @@ class SMDPDQN(DQN):
         verbose: 0 silent, 1 info, 2 debug.
         seed: Seed for the pseudo-random generators.
         device: Torch device (``"auto"``, ``"cpu"``, ``"cuda"``).
+        interrupt: Interrupt running options where the Q-network values another available
+            action more (see above).
+        intra_option: Also learn from the primitive steps inside options (see above).
         _init_setup_model: Build the networks now (False when loading).
 
     Raises:
-        ValueError: If ``n_steps != 1``, ``gamma`` is outside ``(0, 1]``, or the buffer's
-            ``gamma`` differs from ``gamma``.
-        TypeError: If the replay buffer class or the policy class is not an SMDP / maskable one.
+        ValueError: If ``n_steps != 1``, ``gamma`` is outside ``(0, 1]``, the buffer's
+            ``gamma`` differs from ``gamma``, or ``intra_option`` is combined with
+            ``optimize_memory_usage``; at :meth:`learn`, if ``interrupt`` or ``intra_option``
+            meets an env that cannot support it (no OptionsWrapper, other observations).
+        TypeError: If the replay buffer class or the policy class is not an SMDP / maskable
+            one, or ``interrupt`` / ``intra_option`` is not a bool.
 
     Example:
         >>> import gymnasium as gym
@@ -168,9 +205,27 @@ class SMDPDQN(DQN):
         verbose: int = 0,
         seed: int | None = None,
         device: th.device | str = "auto",
+        interrupt: bool = False,
+        intra_option: bool = False,
         _init_setup_model: bool = True,
     ) -> None:
         _validate_smdp_args(gamma, n_steps)
+        for name, flag in (("interrupt", interrupt), ("intra_option", intra_option)):
+            if not isinstance(flag, (bool, np.bool_)):
+                raise TypeError(f"{name} must be True or False, got {flag!r}")
+        if intra_option and optimize_memory_usage:
+            raise ValueError(
+                "intra_option=True cannot be combined with optimize_memory_usage=True (the "
+                "memory-efficient buffer reads each next observation from the following row, "
+                "which intra-option transitions do not keep); set one of them to False"
+            )
+        self.interrupt = bool(interrupt)
+        self.intra_option = bool(intra_option)
+        # The interrupt hook (a CPU copy of q_net) and whether it is installed in self.env.
+        self._interrupt_hook: QNetworkInterrupt | None = None
+        self._interrupt_installed = False
+        # Per env: (StateIndexer, availability table) of the OptionsWrapper (intra_option).
+        self._intra_tables: dict[int, tuple[Any, np.ndarray]] = {}
         # Total primitive steps (sum of option_steps), next to SB3's decision count.
         self._primitive_steps = 0
         # Masks of the current observations (self._last_obs); None means "ask the env".
@@ -231,6 +286,17 @@ class SMDPDQN(DQN):
                 f"policy must be a MaskableDQNPolicy (or one of {sorted(self.policy_aliases)}), "
                 f"got {self.policy_class.__name__}"
             )
+        if self.intra_option and self.replay_buffer is None:
+            # One column: each env adds a variable number of transitions per decision.
+            self.replay_buffer = self.replay_buffer_class(
+                self.buffer_size,
+                self.observation_space,
+                self.action_space,
+                device=self.device,
+                n_envs=1,
+                optimize_memory_usage=self.optimize_memory_usage,
+                **self.replay_buffer_kwargs,
+            )
         super()._setup_model()
 
     # ------------------------------------------------------------------ masks
@@ -257,6 +323,8 @@ class SMDPDQN(DQN):
         super().set_env(env, force_reset=force_reset)
         self._use_masks = None
         self._last_action_masks = None
+        self._interrupt_installed = False
+        self._intra_tables = {}
 
     def _setup_learn(
         self,
@@ -274,7 +342,110 @@ class SMDPDQN(DQN):
         # The env may have been reset or replaced: ask it again.
         self._use_masks = None
         self._last_action_masks = None
+        self._intra_tables = {}
+        if self.interrupt or self.intra_option:
+            self._check_option_env()
+        if self.intra_option:
+            self.env.env_method("set_record_primitives", True)  # type: ignore[union-attr]
+        if self.interrupt:
+            self._interrupt_installed = False
+            if self._n_updates > 0:  # an already trained network decides from the start
+                self._sync_interrupt()
         return result
+
+    # ------------------------------------------- interruption and intra-option learning
+
+    def _check_option_env(self) -> None:
+        """Raise ValueError unless the env is OptionsWrapper envs that the flags can use."""
+        flags = " and ".join(
+            f"{name}=True" for name in ("interrupt", "intra_option") if getattr(self, name)
+        )
+        env = self.env
+        if env is None:
+            raise ValueError(f"{flags} needs an env")
+        for method in ("set_interrupt", "set_record_primitives", "indexer", "availability"):
+            if not env.has_attr(method):
+                raise ValueError(
+                    f"{flags} needs smile_sb3.OptionsWrapper envs, but the env has no "
+                    f"'{method}': wrap each env in OptionsWrapper(env, options, gamma)"
+                )
+        space = env.get_attr("indexer", indices=[0])[0].space
+        if space != self.observation_space:
+            raise ValueError(
+                f"{flags} needs the OptionsWrapper's observations ({space}) to be the model's "
+                f"({self.observation_space}): put observation-changing wrappers below the "
+                "OptionsWrapper, not above it"
+            )
+        vec_normalize = self._vec_normalize_env
+        if self.interrupt and vec_normalize is not None and vec_normalize.norm_obs:
+            raise ValueError(
+                "interrupt=True cannot be used with VecNormalize(norm_obs=True): the hook "
+                "inside each env sees unnormalized observations; use norm_obs=False"
+            )
+
+    def interrupt_hook(self, n_primitive: int | None = None) -> QNetworkInterrupt:
+        """A new interrupt hook with a CPU copy of the current online Q-network.
+
+        For an env the model did not train on, e.g. an evaluation env:
+        ``eval_env.set_interrupt(model.interrupt_hook())`` (the copy is not updated later).
+
+        Args:
+            n_primitive: the number of primitive actions; default: the model env's
+                ``n_primitive``.
+
+        Returns:
+            A :class:`~smile_sb3.smdp_dqn.interruption.QNetworkInterrupt`.
+
+        Raises:
+            ValueError: ``n_primitive`` is not given and the model has no OptionsWrapper env.
+        """
+        if n_primitive is None:
+            if self.env is None or not self.env.has_attr("n_primitive"):
+                raise ValueError(
+                    "interrupt_hook() needs n_primitive= when the model has no OptionsWrapper "
+                    "env (model.set_env(...) or interrupt_hook(n_primitive=N))"
+                )
+            n_primitive = int(self.env.get_attr("n_primitive", indices=[0])[0])
+        return QNetworkInterrupt(self.q_net, n_primitive)
+
+    def _sync_interrupt(self) -> None:
+        """Install the interrupt hooks in the envs, or push the current weights to them."""
+        env = self.env
+        if env is None:
+            return
+        if self._interrupt_hook is None:
+            self._interrupt_hook = self.interrupt_hook()
+        else:
+            self._interrupt_hook.load_weights(self.q_net)
+        base = env
+        while isinstance(base, VecEnvWrapper):
+            base = base.venv
+        if isinstance(base, DummyVecEnv):
+            # Same process: one hook per env (each bound to its wrapper), one shared network.
+            if not self._interrupt_installed:
+                for i in range(env.num_envs):
+                    hook = QNetworkInterrupt(
+                        self._interrupt_hook.q_net, self._interrupt_hook.n_primitive, copy=False
+                    )
+                    env.env_method("set_interrupt", hook, indices=[i])
+        else:
+            # Other processes: each worker unpickles (and binds) its own copy.
+            env.env_method("set_interrupt", self._interrupt_hook)
+        self._interrupt_installed = True
+
+    def _intra_state(self, env_index: int, state: int) -> tuple[Any, np.ndarray]:
+        """Observation and action mask of state id ``state`` of env ``env_index``."""
+        cached = self._intra_tables.get(env_index)
+        if cached is None or state >= cached[1].shape[0]:
+            env = self.env
+            assert env is not None
+            indexer = env.get_attr("indexer", indices=[env_index])[0]
+            table = np.asarray(
+                env.env_method("availability", indexer.n_states, indices=[env_index])[0],
+                dtype=bool,
+            )
+            cached = self._intra_tables[env_index] = (indexer, table)
+        return cached[0].observation(state), cached[1][state]
 
     def _sample_action(
         self,
@@ -329,7 +500,99 @@ class SMDPDQN(DQN):
                         stacklevel=2,
                     )
             self._last_action_masks = current
-        super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
+        if self.intra_option:
+            self._store_with_primitives(replay_buffer, buffer_action, new_obs, reward, dones, infos)
+        else:
+            super()._store_transition(replay_buffer, buffer_action, new_obs, reward, dones, infos)
+
+    def _store_with_primitives(
+        self,
+        replay_buffer: ReplayBuffer,
+        buffer_action: np.ndarray,
+        new_obs: np.ndarray | dict[str, np.ndarray],
+        reward: np.ndarray,
+        dones: np.ndarray,
+        infos: list[dict[str, Any]],
+    ) -> None:
+        """SB3's ``_store_transition`` into the one-column buffer of ``intra_option=True``: per
+        env, the one-step transitions of the primitive steps inside an option, then the
+        decision's SMDP transition."""
+        if self._vec_normalize_env is not None:
+            new_obs_ = self._vec_normalize_env.get_original_obs()
+            reward_ = self._vec_normalize_env.get_original_reward()
+        else:
+            self._last_original_obs, new_obs_, reward_ = self._last_obs, new_obs, reward
+        next_obs = deepcopy(new_obs_)
+        for i, done in enumerate(dones):  # as SB3: the terminal observation of finished envs
+            terminal = infos[i].get("terminal_observation")
+            if done and terminal is not None:
+                if self._vec_normalize_env is not None:
+                    terminal = self._vec_normalize_env.unnormalize_obs(terminal)
+                if isinstance(next_obs, dict):
+                    for key in next_obs.keys():
+                        next_obs[key][i] = terminal[key]
+                else:
+                    next_obs[i] = terminal
+        obs = self._last_original_obs
+        assert obs is not None
+        actions = np.asarray(buffer_action).reshape(len(infos), -1)
+        for i, info in enumerate(infos):
+            obs_i, next_i = _row(obs, i), _row(next_obs, i)
+            if int(info.get("option", -1)) >= 0:
+                self._add_primitive_steps(replay_buffer, i, info, obs_i, next_i, bool(dones[i]))
+            replay_buffer.add(
+                obs_i,  # type: ignore[arg-type]
+                next_i,  # type: ignore[arg-type]
+                actions[i : i + 1],
+                np.asarray(reward_)[i : i + 1],
+                np.asarray(dones)[i : i + 1],
+                [info],
+            )
+        self._last_obs = new_obs  # type: ignore[assignment]
+        if self._vec_normalize_env is not None:
+            self._last_original_obs = new_obs_  # type: ignore[assignment]
+
+    def _add_primitive_steps(
+        self,
+        replay_buffer: ReplayBuffer,
+        env_index: int,
+        info: dict[str, Any],
+        obs: np.ndarray | dict[str, np.ndarray],
+        next_obs: np.ndarray | dict[str, np.ndarray],
+        done: bool,
+    ) -> None:
+        """One-step transitions (discount gamma) of the primitive steps of an option decision."""
+        steps = info.get("primitive_transitions")
+        if steps is None:
+            raise ValueError(
+                "intra_option=True needs info['primitive_transitions'] on every option "
+                "decision: use smile_sb3.OptionsWrapper (SMDPDQN switches record_primitives on)"
+            )
+        last = len(steps) - 1
+        prev_obs = obs
+        for t, step in enumerate(steps):
+            if t < last:
+                next_single, next_mask = self._intra_state(env_index, int(step.next_state))
+                step_next = _as_row(next_single, prev_obs)
+                step_info: dict[str, Any] = {NEXT_ACTION_MASK_INFO_KEY: next_mask}
+                step_done = bool(step.terminated)
+            else:  # the step that ended the decision: the decision's next state and mask
+                step_next = next_obs
+                step_info = {
+                    key: info[key]
+                    for key in (NEXT_ACTION_MASK_INFO_KEY, "TimeLimit.truncated")
+                    if key in info
+                }
+                step_done = done
+            replay_buffer.add(
+                prev_obs,  # type: ignore[arg-type]
+                step_next,  # type: ignore[arg-type]
+                np.array([[int(step.action)]]),
+                np.array([float(step.reward)], dtype=np.float32),
+                np.array([step_done]),
+                [step_info],
+            )
+            prev_obs = step_next
 
     # ------------------------------------------------------------- learning
 
@@ -354,7 +617,13 @@ class SMDPDQN(DQN):
             return replay_data.rewards + (1 - replay_data.dones) * discounts * next_q_values
 
     def train(self, gradient_steps: int, batch_size: int = 100) -> None:
-        # DQN.train, with the target from _compute_target_q_values (masked max).
+        # DQN.train, with the target from _compute_target_q_values (masked max); then the
+        # interrupt hooks get the new weights.
+        self._train_steps(gradient_steps, batch_size)
+        if self.interrupt:
+            self._sync_interrupt()
+
+    def _train_steps(self, gradient_steps: int, batch_size: int) -> None:
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
 
@@ -460,4 +729,26 @@ class SMDPDQN(DQN):
             "_last_action_masks",
             "_use_masks",
             "_warned_terminal_mask",
+            "_interrupt_hook",
+            "_interrupt_installed",
+            "_intra_tables",
         ]
+
+
+def _row(obs: np.ndarray | dict[str, np.ndarray], i: int) -> np.ndarray | dict[str, np.ndarray]:
+    """Env ``i``'s observation of a VecEnv batch, as a batch of one."""
+    if isinstance(obs, dict):
+        return {key: value[i : i + 1] for key, value in obs.items()}
+    return obs[i : i + 1]
+
+
+def _as_row(
+    single: Any, like: np.ndarray | dict[str, np.ndarray]
+) -> np.ndarray | dict[str, np.ndarray]:
+    """One observation as a batch of one with the dtypes and shapes of ``like``."""
+    if isinstance(like, dict):
+        return {
+            key: np.asarray(single[key], dtype=value.dtype).reshape(value.shape)
+            for key, value in like.items()
+        }
+    return np.asarray(single, dtype=like.dtype).reshape(like.shape)

@@ -61,6 +61,12 @@ def _check_interrupt(fn: Any) -> InterruptFn | None:
     return fn  # type: ignore[no-any-return]
 
 
+def _bind_interrupt(fn: Any, wrapper: Any) -> None:
+    bind = getattr(fn, "bind_wrapper", None)
+    if callable(bind):
+        bind(wrapper)
+
+
 def _check_flag(flag: Any, name: str) -> bool:
     if not isinstance(flag, (bool, np.bool_)):
         raise TypeError(f"{name} must be True or False, got {flag!r}")
@@ -251,6 +257,7 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         self._inner_step = env.step
         self._interrupt: frozenset[int] = frozenset()
         self.interrupt: InterruptFn | None = interrupt
+        _bind_interrupt(interrupt, self)
         self.record_primitives = record_primitives
         self._obs: Any = None
         self._state: int | None = None
@@ -331,7 +338,9 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         """Install (or with ``None`` remove) the ``interrupt`` hook.
 
         Works through SB3's ``VecEnv.env_method("set_interrupt", fn)`` (``fn`` must pickle for
-        a ``SubprocVecEnv``).
+        a ``SubprocVecEnv``). If ``fn`` has a ``bind_wrapper`` method, it is called with this
+        wrapper (so that a hook unpickled in a worker can read :meth:`action_masks`, as
+        :class:`~smile_sb3.smdp_dqn.interruption.QNetworkInterrupt` does).
 
         Example:
             >>> import gymnasium as gym
@@ -341,6 +350,7 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
             True
         """
         self.interrupt = _check_interrupt(fn)
+        _bind_interrupt(fn, self)
 
     def set_record_primitives(self, flag: bool) -> None:
         """Switch ``info["primitive_transitions"]`` on or off (also via ``env_method``)."""
