@@ -8,16 +8,20 @@ when ``s`` is outside ``o``'s initiation set, or when ``Q(s, o) < max_{a availab
 Q(s, a)`` (ties do not interrupt).
 
 The hook holds its own CPU copy of a Q-network. It pickles (for ``SubprocVecEnv`` workers) as
-the bytes of ``torch.save`` of that copy, so that no tensor goes through torch's
-shared-memory pickling, and :meth:`OptionsWrapper.set_interrupt
-<smile_sb3.wrappers.OptionsWrapper.set_interrupt>` binds it to the wrapper it is installed in
-(:meth:`QNetworkInterrupt.bind_wrapper`), whose ``action_masks()`` gives the available actions.
+NumPy arrays of the weights, plus, while ``send_network`` is True, the bytes of ``torch.save``
+of the network (so no tensor goes through torch's shared-memory pickling). A worker keeps the
+network it received under the hook's ``token``; later copies sent with ``send_network=False``
+carry the weights only and update that network in place, which keeps a weight sync cheap.
+:meth:`OptionsWrapper.set_interrupt <smile_sb3.wrappers.OptionsWrapper.set_interrupt>` binds
+the hook to the wrapper it is installed in (:meth:`QNetworkInterrupt.bind_wrapper`), whose
+``action_masks()`` gives the available actions.
 """
 
 from __future__ import annotations
 
 import copy
 import io
+import uuid
 from typing import Any
 
 import numpy as np
@@ -25,6 +29,9 @@ import torch as th
 from torch import nn
 
 __all__ = ["QNetworkInterrupt"]
+
+_RECEIVED: dict[str, nn.Module] = {}
+"""The networks this process has received, by hook token (see the module docstring)."""
 
 
 class QNetworkInterrupt:
@@ -66,6 +73,9 @@ class QNetworkInterrupt:
         self.q_net: Any = _cpu_copy(q_net) if copy else q_net
         self.n_primitive = int(n_primitive)
         self.wrapper: Any = None
+        self.token = uuid.uuid4().hex
+        self.send_network = True
+        """Pickle the network itself (True) or, for a process that has it, its weights only."""
 
     def bind_wrapper(self, wrapper: Any) -> None:
         """Read the available actions from ``wrapper.action_masks()`` (``set_interrupt`` calls
@@ -96,14 +106,33 @@ class QNetworkInterrupt:
         return bool(q[a] < q[mask].max())
 
     def __getstate__(self) -> dict[str, Any]:
-        buf = io.BytesIO()
-        th.save(self.q_net, buf)
-        return {"n_primitive": self.n_primitive, "q_net": buf.getvalue()}
+        weights = {k: v.detach().cpu().numpy().copy() for k, v in self.q_net.state_dict().items()}
+        state = {"n_primitive": self.n_primitive, "token": self.token, "weights": weights}
+        if self.send_network:
+            buf = io.BytesIO()
+            th.save(self.q_net, buf)
+            state["q_net"] = buf.getvalue()
+        return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
-        # Our own bytes, from the learner's process (torch.save of an SB3 Q-network).
-        self.q_net = th.load(io.BytesIO(state["q_net"]), map_location="cpu", weights_only=False)
+        token = state["token"]
+        if "q_net" in state:
+            # Our own bytes, from the learner's process (torch.save of an SB3 Q-network).
+            net = th.load(io.BytesIO(state["q_net"]), map_location="cpu", weights_only=False)
+            _RECEIVED.clear()  # one network per process is all a worker needs
+            _RECEIVED[token] = net
+        elif token in _RECEIVED:
+            net = _RECEIVED[token]
+        else:
+            raise RuntimeError(
+                "a QNetworkInterrupt with weights only reached a process that never received "
+                "its network: send it once with send_network=True"
+            )
+        net.load_state_dict({k: th.from_numpy(v) for k, v in state["weights"].items()})
+        self.q_net = net
         self.n_primitive = int(state["n_primitive"])
+        self.token = token
+        self.send_network = True
         self.wrapper = None
 
 

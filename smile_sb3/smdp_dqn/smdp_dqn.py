@@ -14,7 +14,6 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecEnvWrapper
 from stable_baselines3.common.type_aliases import (
     DictReplayBufferSamples,
     GymEnv,
@@ -22,6 +21,7 @@ from stable_baselines3.common.type_aliases import (
     ReplayBufferSamples,
     Schedule,
 )
+from stable_baselines3.common.vec_env import DummyVecEnv, VecEnvWrapper
 from stable_baselines3.dqn import DQN
 from torch.nn import functional as F
 
@@ -101,10 +101,11 @@ class SMDPDQN(DQN):
     weights are synced after every :meth:`train` call, i.e. whenever gradient steps change them
     (every ``train_freq`` decisions). With a ``DummyVecEnv`` the hooks share one CPU copy,
     updated in place; with a ``SubprocVecEnv`` (or any other VecEnv) the hook is sent to the
-    workers again at each sync. Interruption starts with the first gradient step: during the
-    ``learning_starts`` warm-up (uniform random decisions, untrained network) options run to
-    their end. The hooks stay installed after :meth:`learn`; :meth:`interrupt_hook` makes one
-    for another env (``eval_env.set_interrupt(model.interrupt_hook())``). Needs
+    workers again at each sync (the network once, then its weights as NumPy arrays).
+    Interruption starts with the first gradient step: during the ``learning_starts`` warm-up
+    (uniform random decisions, untrained network) options run to their end. The hooks stay
+    installed after :meth:`learn`; :meth:`interrupt_hook` makes one for another env
+    (``eval_env.set_interrupt(model.interrupt_hook())``). Needs
     :class:`~smile_sb3.OptionsWrapper` envs whose observations are the network's (no
     observation-changing wrapper above them, no ``VecNormalize(norm_obs=True)``).
 
@@ -429,7 +430,9 @@ class SMDPDQN(DQN):
                     )
                     env.env_method("set_interrupt", hook, indices=[i])
         else:
-            # Other processes: each worker unpickles (and binds) its own copy.
+            # Other processes: each worker unpickles (and binds) its own copy; once it has the
+            # network, only the weights travel.
+            self._interrupt_hook.send_network = not self._interrupt_installed
             env.env_method("set_interrupt", self._interrupt_hook)
         self._interrupt_installed = True
 
