@@ -12,6 +12,13 @@ Methods (same hyperparameters, not tuned for either):
   development cost (primitive steps) is reported separately: it is paid once for any task.
 - ``dqn``: SB3's :class:`~stable_baselines3.DQN` on the primitive actions.
 
+``--interrupt`` and ``--intra-option`` run SMDP DQN with ``interrupt=True`` (the Q-network stops
+an option where another available action is worth more; the evaluation episodes interrupt
+with the current network too) and ``intra_option=True`` (the primitive steps inside options
+also enter the replay buffer as one-step transitions); the method is then named
+``smdp_dqn+smile+interrupt``, ``smdp_dqn+smile+intra`` or ``smdp_dqn+smile+interrupt+intra``.
+Without them the command and its results are as below.
+
 Every ``--eval-every`` decisions, ``--eval-episodes`` greedy evaluation episodes (masked for
 options) are run, each capped at ``--eval-cap`` primitive steps; an episode succeeds if it
 reaches the goal. The measure is the number of training primitive steps taken when the
@@ -116,6 +123,16 @@ class Config:
     """Discount per primitive step (SMILe's)."""
     workers: int = 2
     """Parallel processes."""
+    interrupt: bool = False
+    """SMDP DQN with interrupt=True."""
+    intra_option: bool = False
+    """SMDP DQN with intra_option=True."""
+
+    @property
+    def smdp_method(self) -> str:
+        """The name of the SMDP DQN method (with its flags)."""
+        flags = ("+interrupt" if self.interrupt else "") + ("+intra" if self.intra_option else "")
+        return "smdp_dqn+smile" + flags
 
 
 # the same, untuned hyperparameters as `smile-sb3 train` (shared by both methods)
@@ -146,6 +163,7 @@ class EvalUntil(BaseCallback):
         super().__init__()
         self.cfg = cfg
         self.masked = options is not None
+        self.interrupt = self.masked and cfg.interrupt
         self.eval_env = OptionsWrapper(task_env(cfg.eval_cap), options, gamma=cfg.gamma)
         self.eval_env.reset(seed=10_000 + seed)
         self.primitive = 0
@@ -166,6 +184,8 @@ class EvalUntil(BaseCallback):
     def success_rate(self) -> float:
         env = self.eval_env
         model: Any = self.model
+        if self.interrupt:  # the current network interrupts the evaluation's options too
+            env.set_interrupt(model.interrupt_hook())
         wins = 0
         for _ in range(self.cfg.eval_episodes):
             obs, _ = env.reset()
@@ -189,11 +209,19 @@ def run_one(job: tuple[str, int, Config, str | None]) -> dict[str, Any]:
     th.set_num_threads(1)
     t0 = time.perf_counter()
     train = Monitor(task_env(cfg.train_episode_steps))
-    if method == "smdp_dqn+smile":
+    if method.startswith("smdp_dqn+smile"):
         assert options_path is not None
         options = OptionSet.load(options_path, train)
         env = OptionsWrapper(train, options, gamma=cfg.gamma)
-        model: Any = SMDPDQN("MlpPolicy", env, gamma=cfg.gamma, seed=seed, **HYPERPARAMS)
+        model: Any = SMDPDQN(
+            "MlpPolicy",
+            env,
+            gamma=cfg.gamma,
+            seed=seed,
+            interrupt=cfg.interrupt,
+            intra_option=cfg.intra_option,
+            **HYPERPARAMS,
+        )
         cb = EvalUntil(cfg, options, seed)
     else:
         model = DQN("MlpPolicy", train, gamma=cfg.gamma, seed=seed, **HYPERPARAMS)
@@ -272,6 +300,8 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--eval-every", type=int, default=defaults.eval_every)
     p.add_argument("--eval-episodes", type=int, default=defaults.eval_episodes)
     p.add_argument("--workers", type=int, default=defaults.workers)
+    p.add_argument("--interrupt", action="store_true", help="SMDP DQN with interrupt=True")
+    p.add_argument("--intra-option", action="store_true", help="SMDP DQN with intra_option=True")
     p.add_argument("--out", default="runs/bench_smdp_dqn", help="folder for options and JSON")
     args = p.parse_args(argv)
     cfg = Config(
@@ -281,6 +311,8 @@ def main(argv: list[str] | None = None) -> None:
         eval_every=args.eval_every,
         eval_episodes=args.eval_episodes,
         workers=args.workers,
+        interrupt=args.interrupt,
+        intra_option=args.intra_option,
     )
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -290,7 +322,7 @@ def main(argv: list[str] | None = None) -> None:
     jobs = [
         (m, s, cfg, str(out / "options.zip") if m != "dqn" else None)
         for s in cfg.seeds
-        for m in ("smdp_dqn+smile", "dqn")
+        for m in (cfg.smdp_method, "dqn")
     ]
     with get_context("spawn").Pool(cfg.workers) as pool:
         rows = []

@@ -12,6 +12,10 @@ Algorithms (``--algo``):
   discounts by ``gamma`` per decision, not ``gamma**k``: an approximation with options;
 - ``q``: :class:`~smile_sb3.OptionQLearning` (tabular SMDP Q-learning, SMILe Eq. 3).
 
+The option-learning flags (``--interrupt``, ``--intra-option``, ``--tie-break``) set the
+constructor arguments ``interrupt``, ``intra_option`` and ``tie_break`` of the learners that
+have them (see :data:`LEARNER_FLAGS`); a flag an algorithm does not have is an error.
+
 The env is ``OptionsWrapper(Monitor(gym.make(ENV)), options, gamma)`` (primitives only without
 ``--options``), so ``Discrete`` / ``MultiDiscrete`` observations reach the networks one-hot
 (SB3's ``preprocess_obs``). ``--timesteps`` counts decisions, as SB3 does; the primitive steps
@@ -36,10 +40,30 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-__all__ = ["ALGOS", "DEFAULT_HYPERPARAMS", "TrainResult", "add_cli", "make_train_env", "train"]
+__all__ = [
+    "ALGOS",
+    "DEFAULT_HYPERPARAMS",
+    "LEARNER_FLAGS",
+    "TIE_BREAKS",
+    "TrainResult",
+    "add_cli",
+    "make_train_env",
+    "train",
+]
 
 ALGOS = ("smdp-dqn", "dqn", "ppo", "q")
 """The values of ``--algo``."""
+
+LEARNER_FLAGS: dict[str, tuple[str, ...]] = {
+    "q": ("interrupt", "intra_option", "tie_break"),
+    "smdp-dqn": ("interrupt", "intra_option"),
+    "dqn": (),
+    "ppo": (),
+}
+"""The option-learning arguments each algorithm has (``OptionQLearning`` and ``SMDPDQN``)."""
+
+TIE_BREAKS = ("random", "primitives", "first")
+"""The values of ``--tie-break`` (``OptionQLearning(tie_break=...)``)."""
 
 _DQN_DEFAULTS: dict[str, Any] = {
     "learning_rate": 1e-3,
@@ -199,9 +223,35 @@ def _build_model(
     return PPO(policy, env, **common, **kwargs)
 
 
+def _learner_flags(algo: str, flags: dict[str, Any], hyperparams: dict[str, Any]) -> None:
+    """Put the flags that were given (not None) into ``hyperparams``, checking ``algo`` has
+    them."""
+    given = {key: value for key, value in flags.items() if value is not None}
+    unsupported = sorted(set(given) - set(LEARNER_FLAGS[algo]))
+    if unsupported:
+        names = ", ".join("--" + key.replace("_", "-") for key in unsupported)
+        has = sorted(a for a, keys in LEARNER_FLAGS.items() if set(unsupported) <= set(keys))
+        raise _cli_error(
+            f"--algo {algo} has no {names} (it does not learn over options that way); "
+            f"use --algo {' or '.join(has)}"
+        )
+    tie_break = given.get("tie_break")
+    if tie_break is not None and tie_break not in TIE_BREAKS:
+        raise ValueError(f"tie_break must be one of {', '.join(TIE_BREAKS)}, got {tie_break!r}")
+    for key, value in given.items():
+        if key in hyperparams and hyperparams[key] != value:
+            raise ValueError(
+                f"{key} is set twice, to {hyperparams[key]!r} in the hyperparameters and to "
+                f"{value!r} by its flag; set it once"
+            )
+        hyperparams[key] = value
+
+
 def _evaluate(model: Any, env: Any, episodes: int, seed: int | None) -> list[float]:
     """Greedy episodes (masked); the Monitor below the OptionsWrapper gives the returns."""
     returns: list[float] = []
+    if getattr(model, "interrupt", False) and hasattr(model, "interrupt_hook"):
+        env.set_interrupt(model.interrupt_hook())  # SMDPDQN: its network interrupts here too
     obs, _ = env.reset(seed=None if seed is None else seed + 1_000_003)
     masked = len(env.options) > 0
     while len(returns) < episodes:
@@ -237,6 +287,9 @@ def train(
     progress_bar: bool = False,
     device: str = "auto",
     verbose: int = 0,
+    interrupt: bool | None = None,
+    intra_option: bool | None = None,
+    tie_break: str | None = None,
 ) -> TrainResult:
     """Train ``algo`` on ``env_id`` (optionally over options); what ``smile-sb3 train`` runs.
 
@@ -255,13 +308,17 @@ def train(
         progress_bar: show a progress bar.
         device: torch device of the networks.
         verbose: SB3 verbosity.
+        interrupt: ``interrupt`` of ``q`` and ``smdp-dqn`` (``None``: the learner's default).
+        intra_option: ``intra_option`` of ``q`` and ``smdp-dqn`` (``None``: the default).
+        tie_break: ``tie_break`` of ``q``, one of :data:`TIE_BREAKS` (``None``: the default).
 
     Returns:
         A :class:`TrainResult`.
 
     Raises:
-        ValueError: unknown ``algo`` or bad numbers. CLIError: ``dqn`` with options, or a bad
-            env id.
+        ValueError: unknown ``algo`` or bad numbers, or a flag also set in ``hyperparams`` to
+            another value. CLIError: ``dqn`` with options, a bad env id, or a flag ``algo``
+            does not have (see :data:`LEARNER_FLAGS`).
 
     Example:
         >>> from smile_sb3.train import train
@@ -284,10 +341,13 @@ def train(
             f"set {', '.join(clash)} with its own option (--gamma, --seed, --env, --tensorboard, "
             "--device, --verbose), not in the hyperparameters"
         )
+    hyperparams = dict(hyperparams or {})
+    flags = {"interrupt": interrupt, "intra_option": intra_option, "tie_break": tie_break}
+    _learner_flags(algo, flags, hyperparams)
     env, opts = make_train_env(env_id, options, gamma, env_kwargs)
     has_options = opts is not None and len(opts) > 0
     model = _build_model(
-        algo, env, has_options, gamma, seed, tensorboard, dict(hyperparams or {}), device, verbose
+        algo, env, has_options, gamma, seed, tensorboard, hyperparams, device, verbose
     )
     stats = OptionStatsCallback()
     model.learn(
@@ -393,6 +453,27 @@ def add_cli(subparsers: Any) -> None:
         metavar="KEY=VALUE",
         help="constructor overrides, e.g. learning_rate=3e-4 'policy_kwargs={\"net_arch\": [32]}'",
     )
+    p.add_argument(
+        "--interrupt",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="interrupt a running option where another available action is worth more "
+        "(--algo q, smdp-dqn; default: the learner's)",
+    )
+    p.add_argument(
+        "--intra-option",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="also learn from the primitive steps inside options (--algo q, smdp-dqn; "
+        "default: the learner's)",
+    )
+    p.add_argument(
+        "--tie-break",
+        choices=TIE_BREAKS,
+        default=None,
+        help="greedy ties: uniform (random), primitives first, or the lowest action id "
+        "(--algo q; default: the learner's)",
+    )
     p.add_argument("--device", default="auto", help="torch device (default auto)")
     p.add_argument("--verbose", type=_nonneg_int, default=0, help="SB3 verbosity (default 0)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -418,6 +499,9 @@ def _run_train(args: argparse.Namespace) -> int:
         progress_bar=not args.no_progress,
         device=args.device,
         verbose=args.verbose,
+        interrupt=args.interrupt,
+        intra_option=args.intra_option,
+        tie_break=args.tie_break,
     )
     print(
         f"{args.algo} on {args.env}: {result.decisions} decisions, {result.primitive_steps} "

@@ -3,6 +3,10 @@
 # (smile_sb3.zoo passes this file as --conf-file). Not tuned: SB3's DQN defaults scaled down to
 # small worlds, and SMILe's gamma 0.95, which must equal the OptionsWrapper's gamma.
 # The env_wrapper adds the options of --options FILE (or of $SMILE_SB3_OPTIONS; none: primitives).
+# SMDPDQN's option-learning keys are accepted here and with --hyperparams, e.g.
+#   --hyperparams interrupt:True intra_option:True
+# (interrupt: the Q-network stops options where another action is worth more; intra_option: the
+# primitive steps inside options also enter the replay buffer). Unset, SMDPDQN's defaults apply.
 smile_sb3/FourRoom-v0: &fourroom
   n_timesteps: !!float 5e4
   policy: 'MlpPolicy'
