@@ -6,6 +6,7 @@ from smile_sb3.smdp_dqn.buffers import (
     SMDPReplayBuffer,
     SMDPReplayBufferSamples,
 )
+from smile_sb3.smdp_dqn.interruption import QNetworkInterrupt
 from smile_sb3.smdp_dqn.policies import CnnPolicy, MaskableDQNPolicy, MlpPolicy, MultiInputPolicy
 from smile_sb3.smdp_dqn.skill_learner import DQNSkillLearner, NetworkOption
 from smile_sb3.smdp_dqn.smdp_dqn import SMDPDQN
@@ -18,6 +19,7 @@ __all__ = [
     "MlpPolicy",
     "MultiInputPolicy",
     "NetworkOption",
+    "QNetworkInterrupt",
     "SMDPDictReplayBuffer",
     "SMDPDictReplayBufferSamples",
     "SMDPReplayBuffer",
