@@ -40,11 +40,12 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from smile_sb3.tabular import TIE_BREAKS
+
 __all__ = [
     "ALGOS",
     "DEFAULT_HYPERPARAMS",
     "LEARNER_FLAGS",
-    "TIE_BREAKS",
     "TrainResult",
     "add_cli",
     "make_train_env",
@@ -62,8 +63,6 @@ LEARNER_FLAGS: dict[str, tuple[str, ...]] = {
 }
 """The option-learning arguments each algorithm has (``OptionQLearning`` and ``SMDPDQN``)."""
 
-TIE_BREAKS = ("random", "primitives", "first")
-"""The values of ``--tie-break`` (``OptionQLearning(tie_break=...)``)."""
 
 _DQN_DEFAULTS: dict[str, Any] = {
     "learning_rate": 1e-3,
