@@ -19,6 +19,27 @@ also enter the replay buffer as one-step transitions); the method is then named
 ``smdp_dqn+smile+interrupt``, ``smdp_dqn+smile+intra`` or ``smdp_dqn+smile+interrupt+intra``.
 Without them the command and its results are as below.
 
+With both (2026-12-15; same versions, 2 shared Xeon cores, 1411 s wall under load; the DQN rows
+are byte-identical to the table below)::
+
+    python benchmarks/bench_smdp_dqn.py --seeds 0 1 2 3 4 5 6 7 8 9 --workers 2 \
+        --interrupt --intra-option
+
+    seed:                         0     1     2     3     4     5     6     7     8     9
+    primitive steps to threshold: 8989 13046  6626  8264 16496 14832 13693 11345 14375  9710
+    decisions:                    5000  9000  3000  4000 11000 10000 10000  6000 10000  5000
+    (all 10 reached it; best success 0.90-1.00)
+
+    | method | reached | mean primitive steps [95% bootstrap CI] | median | mean decisions |
+    |---|---|---|---|---|
+    | dqn | 10/10 | 11000 [9300, 12700] | 11000 | 11000 |
+    | smdp_dqn+smile+interrupt+intra | 10/10 | 11738 [9786, 13615] | 12196 | 7300 |
+
+Read: interruption plus intra-option transitions bring SMDP DQN with SMILe's options from
+20,847 mean primitive steps (below) to 11,738, level with DQN on primitives (11,000; the two
+intervals overlap almost entirely), in fewer decisions (7,300 vs 11,000). On this one task the
+options no longer cost primitive steps, but they do not save any either.
+
 Every ``--eval-every`` decisions, ``--eval-episodes`` greedy evaluation episodes (masked for
 options) are run, each capped at ``--eval-cap`` primitive steps; an episode succeeds if it
 reaches the goal. The measure is the number of training primitive steps taken when the
