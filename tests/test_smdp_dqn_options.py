@@ -337,3 +337,48 @@ def test_configuration_errors() -> None:
         SMDPDQN("MultiInputPolicy", above, gamma=GAMMA, interrupt=True, device="cpu").learn(10)
     with pytest.raises(ValueError, match="n_primitive"):
         SMDPDQN("MlpPolicy", no_wrapper, gamma=GAMMA, device="cpu").interrupt_hook()
+
+
+def test_dict_observations_with_interruption_and_intra_option() -> None:
+    # The OptionsWrapper's observations are a Dict of Discrete: the recorded state ids map back
+    # to Dict observations, and every stored primitive row obeys the chain's dynamics.
+    base = gym.wrappers.TransformObservation(
+        TimeLimit(ChainEnv(6, REWARDS, terminal=5), max_episode_steps=12),
+        lambda obs: {"pos": obs},
+        gym.spaces.Dict({"pos": gym.spaces.Discrete(6)}),
+    )
+    env = OptionsWrapper(base, chain_options(), gamma=GAMMA)
+    model = SMDPDQN(
+        "MultiInputPolicy",
+        env,
+        gamma=GAMMA,
+        learning_starts=30,
+        train_freq=1,
+        policy_kwargs={"net_arch": []},
+        seed=1,
+        device="cpu",
+        interrupt=True,
+        intra_option=True,
+    )
+    stops = Stops()
+    model.learn(200, callback=stops)
+    buf = model.replay_buffer
+    n = buf.pos  # type: ignore[union-attr]
+    obs = buf.observations["pos"][:n, 0, 0].astype(int)  # type: ignore[union-attr, index]
+    nxt = buf.next_observations["pos"][:n, 0, 0].astype(int)  # type: ignore[union-attr, index]
+    act = buf.actions[:n, 0, 0].astype(int)  # type: ignore[union-attr]
+    primitive = act < 2
+    np.testing.assert_array_equal(
+        nxt[primitive], np.clip(obs[primitive] + 2 * act[primitive] - 1, 0, 5)
+    )
+    assert (act == 2).any() and n > 200  # options were taken, their steps stored too
+    assert np.isin(obs[act == 2], [0, 1, 2, 3]).all()  # started only where available
+    assert sum(stops.stops.values()) == 200
+    # The installed hook reads Dict observations: Q set by hand stops the option at 3.
+    set_q(model, interrupting_table())
+    model._sync_interrupt()
+    vec_env = model.get_env()
+    assert vec_env is not None
+    vec_env.reset()
+    _, _, _, infos = vec_env.step(np.array([2]))
+    assert (infos[0]["option_steps"], infos[0]["option_stop"]) == (3, "interrupt")
