@@ -40,6 +40,12 @@ Read: interruption plus intra-option transitions bring SMDP DQN with SMILe's opt
 intervals overlap almost entirely), in fewer decisions (7,300 vs 11,000). On this one task the
 options no longer cost primitive steps, but they do not save any either.
 
+Each flag alone, seeds 0 1 2 (``--seeds 0 1 2 --workers 2`` plus the flags; mean primitive
+steps to threshold, per-seed values in brackets; DQN 10,333 [11000, 6000, 14000] in each run):
+plain 15,785 [14294, 19533, 13529] (the rows below), ``--interrupt`` 12,889 [11535, 13511,
+13620], ``--intra-option`` 20,292 [21877, 22121, 16877], both 9,554 [8989, 13046, 6626].
+Intra-option transitions alone slow it down here; with interruption they help.
+
 Every ``--eval-every`` decisions, ``--eval-episodes`` greedy evaluation episodes (masked for
 options) are run, each capped at ``--eval-cap`` primitive steps; an episode succeeds if it
 reaches the goal. The measure is the number of training primitive steps taken when the
