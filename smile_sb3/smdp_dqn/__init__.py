@@ -13,6 +13,7 @@ from smile_sb3.smdp_dqn.buffers import (
     SMDPReplayBuffer,
     SMDPReplayBufferSamples,
 )
+from smile_sb3.smdp_dqn.interruption import QNetworkInterrupt
 from smile_sb3.smdp_dqn.policies import CnnPolicy, MaskableDQNPolicy, MlpPolicy, MultiInputPolicy
 from smile_sb3.smdp_dqn.smdp_dqn import SMDPDQN
 
@@ -24,6 +25,7 @@ __all__ = [  # DQNSkillLearner, NetworkOption: deprecated here (see __getattr__)
     "MlpPolicy",
     "MultiInputPolicy",
     "NetworkOption",
+    "QNetworkInterrupt",
     "SMDPDictReplayBuffer",
     "SMDPDictReplayBufferSamples",
     "SMDPReplayBuffer",
