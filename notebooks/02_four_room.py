@@ -138,7 +138,9 @@ show(fig)
 # ## 2. The protocol: Table 1, Fig. 3 and learning curves
 #
 # `FourRoomConfig` is a dataclass with one documented field per choice (its defaults are
-# the paper's protocol); `run(cfg)` develops the SMILe and Random option sets, draws the
+# the paper's protocol, except the task learner, which follows `OptionQLearning`'s
+# defaults: `paper_literal=True` gives the paper's); `run(cfg)` develops the SMILe and
+# Random option sets, draws the
 # goals, runs every (seed, goal, method) task with a seed derived from
 # `(seed, dev seed, goal, method)` (results do not depend on `jobs`), and writes
 # `results.json`, `table.md` and option files to `cfg.out`. Here the figures are drawn

@@ -16,7 +16,10 @@ Protocol (paper §4.1; `shared/ENVIRONMENTS.md`, "Table 1 protocol"):
    (``random``), with primitives + the SMILe options (``smile``) -- a fresh
    :class:`~smile_sb3.OptionQLearning` learns from scratch for ``episodes`` (100) episodes
    from the start corner on ``OptionsWrapper(TimeLimit(FourRoomEnv(goal=g), step_cap))``; the
-   sum of primitive steps over the episodes is recorded.
+   sum of primitive steps over the episodes is recorded. The learner has
+   ``OptionQLearning``'s defaults (interruption, intra-option learning, primitive-first ties);
+   ``paper_literal=True`` (``--paper-literal``) gives the paper's SMDP Q-learning with random
+   ties, the learner of the committed results in ``benchmarks/results/four_room``.
 3. *Report.* Mean and max over goals per development seed; the mean over seeds with a 95%
    bootstrap CI across seeds, the paper's numbers beside them, and the ratios to Q-learning;
    Fig. 3 (subgoal density over ``density_runs`` development runs) and learning curves.
@@ -57,7 +60,7 @@ from smile_sb3.experiments._common import (
 )
 from smile_sb3.options import OptionSet, atomic_write_bytes
 from smile_sb3.smile import SMILe
-from smile_sb3.tabular import TIE_BREAKS, OptionQLearning
+from smile_sb3.tabular import DEFAULT_MECHANISMS, TIE_BREAKS, OptionQLearning
 from smile_sb3.wrappers.options_wrapper import OptionsWrapper
 
 __all__ = [
@@ -118,11 +121,11 @@ class FourRoomConfig:
     """alpha of the task learners (the paper's Playworld value)"""
     exploration_rate: float = 0.2
     """epsilon of the task learners (the paper's Playworld value)"""
-    interrupt: bool = False
+    interrupt: bool = DEFAULT_MECHANISMS["interrupt"]
     """task learners: interrupt options where another action is worth more (Sutton et al. 5)"""
-    intra_option: bool = False
+    intra_option: bool = DEFAULT_MECHANISMS["intra_option"]
     """task learners: learn from the primitive steps inside options (Macro-Q, intra-option)"""
-    tie_break: str = "random"
+    tie_break: str = DEFAULT_MECHANISMS["tie_break"]
     """task learners: greedy ties 'random', 'primitives' (primitives first) or 'first'"""
     paper_literal: bool = False
     """task learners: the paper's SMDP Q-learning with random ties (overrides the three above)"""
