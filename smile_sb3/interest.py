@@ -15,6 +15,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 __all__ = [
+    "DIRECT_MAX_STATES",
     "LOCAL_INTEREST",
     "SubgoalChoice",
     "choose_subgoal",
@@ -23,6 +24,7 @@ __all__ = [
     "get_local_interest",
     "global_interest",
     "register_local_interest",
+    "select_solver",
     "smile_local_interest",
 ]
 
@@ -197,35 +199,76 @@ def get_local_interest(name: str | LocalInterest) -> LocalInterest:
         ) from None
 
 
+DIRECT_MAX_STATES = 5_000
+"""Largest ``n_states`` that ``method="auto"`` solves directly (sparse LU / dense solve).
+
+Chosen by measurement (``benchmarks/bench_scale.py``, interest-solve table, open-grid random
+walks): both solvers take a few milliseconds up to about 2,000 states, the iterative one is 2x
+faster at 2,000 and 5x at 5,000 states but the direct solve still takes under 0.1 s there and
+needs no tolerance (the paper's worlds, Playworld's 2,640 states included, keep their exact
+answers); beyond, LU time and fill-in memory grow super-linearly (18.8 s and 1.8 GB at 1e6
+states against about 1 s for the iterative solve)."""
+
+Solver = Literal["direct", "iterative"]
+
+
+def select_solver(P: Matrix, method: str = "auto") -> Solver:
+    """The solver :func:`global_interest` uses for ``P`` with ``method``.
+
+    ``"auto"`` is ``"direct"`` up to :data:`DIRECT_MAX_STATES` states, ``"iterative"`` above.
+
+    Example:
+        >>> import scipy.sparse as sp
+        >>> select_solver(sp.identity(10)), select_solver(sp.identity(10**6))
+        ('direct', 'iterative')
+        >>> select_solver(sp.identity(10), "iterative")
+        'iterative'
+    """
+    if method == "auto":
+        return "direct" if int(P.shape[0]) <= DIRECT_MAX_STATES else "iterative"
+    if method in ("direct", "iterative"):
+        return method  # type: ignore[return-value]
+    raise ValueError(f"method must be 'auto', 'direct' or 'iterative', got {method!r}")
+
+
 def global_interest(
     P: Matrix,
     rho: np.ndarray | Sequence[float],
     gamma: float = 0.9,
-    method: Literal["direct", "iterative"] = "direct",
+    method: Literal["auto", "direct", "iterative"] = "auto",
     tol: float = 1e-12,
     max_iter: int = 100_000,
 ) -> np.ndarray:
     """Global interest, Eq. 2: the solution of ``I = rho + gamma P I``.
 
-    ``"direct"`` solves ``(Id - gamma P) I = rho`` (sparse LU for sparse ``P``); ``"iterative"``
-    is iterative policy evaluation with Eq. 2 as the update rule, stopped when the update is
-    below ``tol * (1 - gamma)`` (so the error is below ``tol``).
+    ``"direct"`` solves ``(Id - gamma P) I = rho`` (sparse LU for sparse ``P``). ``"iterative"``
+    starts from a BiCGSTAB solve of the same system and finishes with iterative policy
+    evaluation, Eq. 2 as the update rule, stopped when the update is below
+    ``tol * (1 - gamma)``; as ``P`` is (sub-)stochastic this bounds the error of ``I`` by
+    ``tol`` in max-norm whatever the Krylov step returned. ``"auto"`` (default) picks by size
+    (:func:`select_solver`): direct up to :data:`DIRECT_MAX_STATES` states, iterative above
+    (a 1e6-state random walk in about a second, without LU fill-in).
 
     Args:
         P: transition matrix of shape ``(n_states, n_states)``.
         rho: local interest of shape ``(n_states,)``.
         gamma: discount in ``[0, 1)``.
-        method: ``"direct"`` or ``"iterative"``.
-        tol: accuracy of the iterative method.
-        max_iter: iteration cap of the iterative method.
+        method: ``"auto"``, ``"direct"`` or ``"iterative"``.
+        tol: max-norm accuracy of the iterative method.
+        max_iter: iteration cap of each stage of the iterative method.
 
     Returns:
         ``I`` of shape ``(n_states,)``.
+
+    Raises:
+        RuntimeError: the iterative method did not reach ``tol`` in ``max_iter`` iterations.
 
     Example:
         >>> import numpy as np
         >>> P = np.array([[0.0, 1.0], [1.0, 0.0]])
         >>> global_interest(P, [1.0, 0.0], gamma=0.5).round(4).tolist()
+        [1.3333, 0.6667]
+        >>> global_interest(P, [1.0, 0.0], gamma=0.5, method="iterative").round(4).tolist()
         [1.3333, 0.6667]
     """
     from smile_sb3.wrappers.options_wrapper import check_gamma
@@ -236,22 +279,44 @@ def global_interest(
     n = P.shape[0]
     if r.shape != (n,):
         raise ValueError(f"rho must have shape ({n},) to match P, got {np.shape(rho)}")
-    if method == "direct":
+    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.floating)) or not tol > 0:
+        raise ValueError(f"tol must be a positive number, got {tol!r}")
+    solver = select_solver(P, method)
+    if solver == "direct":
         if sp.issparse(P):
             A = (sp.identity(n, format="csc") - gamma * sp.csc_matrix(P)).tocsc()
             return np.asarray(spla.spsolve(A, r), dtype=np.float64).reshape(n)
         return np.linalg.solve(np.eye(n) - gamma * np.asarray(P, dtype=np.float64), r)
-    if method == "iterative":
-        G = gamma * (sp.csr_matrix(P) if sp.issparse(P) else np.asarray(P, dtype=np.float64))
-        x = r.copy()
-        stop = tol * (1.0 - gamma) if gamma > 0 else np.inf
-        for _ in range(int(max_iter)):
-            nxt = r + G @ x
-            if np.max(np.abs(nxt - x), initial=0.0) <= stop:
-                return np.asarray(nxt)
-            x = nxt
-        raise RuntimeError(f"global_interest did not converge in max_iter={max_iter} iterations")
-    raise ValueError(f"method must be 'direct' or 'iterative', got {method!r}")
+    return _iterative_interest(P, r, gamma, float(tol), int(max_iter))
+
+
+def _iterative_interest(
+    P: Matrix, r: np.ndarray, gamma: float, tol: float, max_iter: int
+) -> np.ndarray:
+    """BiCGSTAB on ``(Id - gamma P) I = rho``, then Eq. 2 sweeps to a change < ``tol (1-gamma)``."""
+    G = gamma * (sp.csr_matrix(P) if sp.issparse(P) else np.asarray(P, dtype=np.float64))
+    n = r.size
+    stop = tol * (1.0 - gamma)
+    x = r.copy()
+    if gamma > 0 and n > 1:
+        A = spla.LinearOperator((n, n), matvec=lambda v: v - G @ v, dtype=np.float64)
+        try:
+            y, _info = spla.bicgstab(
+                A, r, x0=x, rtol=0.0, atol=0.1 * stop, maxiter=min(max_iter, 1000)
+            )
+        except (ArithmeticError, ValueError):  # a breakdown: the sweeps below start from rho
+            y = x
+        if np.all(np.isfinite(y)):
+            x = np.asarray(y, dtype=np.float64)
+    for _ in range(max_iter):
+        nxt = G @ x
+        nxt += r
+        x -= nxt
+        gap = float(np.max(np.abs(x), initial=0.0))
+        x = nxt
+        if gap <= stop:
+            return np.asarray(x, dtype=np.float64).reshape(n)
+    raise RuntimeError(f"global_interest did not converge in max_iter={max_iter} iterations")
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,12 @@ from smile_sb3.callbacks.development import (
     DevelopmentCallbackList,
     DevelopmentProgressBar,
 )
-from smile_sb3.interest import choose_subgoal, get_local_interest, global_interest
+from smile_sb3.interest import (
+    choose_subgoal,
+    get_local_interest,
+    global_interest,
+    select_solver,
+)
 from smile_sb3.model import TransitionModel
 from smile_sb3.options import Option, OptionSet, OptionsFileError, atomic_write_bytes
 from smile_sb3.spaces import StateIndexer
@@ -65,6 +70,9 @@ class IterationRecord:
     """Prominence of the interest maximum (see :func:`smile_sb3.interest.choose_subgoal`)."""
     argmax_state: int | None = None
     """``argmax I`` over all modelled states, known subgoals included (shows boredom)."""
+    interest_solver: str = ""
+    """Solver of Eq. 2 in the last motivating phase: ``"direct"`` or ``"iterative"`` (chosen by
+    the number of states, see :func:`smile_sb3.interest.select_solver`)."""
     events: dict[str, int] = field(default_factory=dict)
     """Counts of ``info["events"]`` names seen in the last babbling phase (if the env has any)."""
     steps: dict[str, int] = field(default_factory=dict)
@@ -499,7 +507,8 @@ class SMILe:
             sub_ctx["action_matrices"] = [Pa[idx][:, idx] for Pa in sub_ctx["action_matrices"]]
         sub_ctx["counts"] = out[idx]
         rho_sub = np.asarray(measure(Psub, **sub_ctx), dtype=np.float64)
-        I_sub = global_interest(Psub, rho_sub, self.interest_gamma)
+        solver = select_solver(Psub)
+        I_sub = global_interest(Psub, rho_sub, self.interest_gamma, method=solver)
         cand = out[idx] >= self.min_visits
         exclude = []
         if self.exclude_known_subgoals:
@@ -517,6 +526,7 @@ class SMILe:
             record.prominence = choice.prominence
             record.subgoal = subgoal
             record.argmax_state = int(idx[int(np.argmax(I_sub))]) if idx.size else None
+            record.interest_solver = solver
         return subgoal
 
     def acquire(self, subgoal: int, seed: int, record: IterationRecord | None = None) -> Option:

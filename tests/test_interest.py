@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from smile_sb3.interest import (
+    DIRECT_MAX_STATES,
     LOCAL_INTEREST,
     choose_subgoal,
     controllability_local_interest,
@@ -16,6 +17,7 @@ from smile_sb3.interest import (
     get_local_interest,
     global_interest,
     register_local_interest,
+    select_solver,
     smile_local_interest,
 )
 
@@ -76,6 +78,54 @@ def test_global_interest_satisfies_eq2(case: tuple[np.ndarray, np.ndarray, float
         np.testing.assert_allclose(I_, rho + gamma * P @ I_, atol=1e-10, rtol=0)
     it = global_interest(sp.csr_matrix(P), rho, gamma, method="iterative", tol=1e-12)
     np.testing.assert_allclose(it, global_interest(P, rho, gamma), atol=1e-9, rtol=0)
+
+
+def _grid_walk(side: int) -> sp.csr_matrix:
+    n = side * side
+    idx = np.arange(n).reshape(side, side)
+    ar = np.arange(side)
+    rows, cols = [], []
+    for dr, dc in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        rows.append(idx.ravel())
+        cols.append(idx[np.clip(ar + dr, 0, side - 1)][:, np.clip(ar + dc, 0, side - 1)].ravel())
+    return sp.csr_matrix((np.full(4 * n, 0.25), (np.concatenate(rows), np.concatenate(cols))),
+                         shape=(n, n))
+
+
+@pytest.mark.parametrize("side,gamma", [(3, 0.5), (12, 0.9), (30, 0.99), (45, 0.0)])
+def test_iterative_solve_equals_direct_solve(side: int, gamma: float) -> None:
+    P = _grid_walk(side)
+    P = sp.csr_matrix(P.multiply(0.9))  # sub-stochastic rows too (as with episode ends)
+    rho = np.random.default_rng(side).normal(size=side * side)
+    direct = global_interest(P, rho, gamma, method="direct")
+    np.testing.assert_allclose(direct, rho + gamma * (P @ direct), atol=1e-12, rtol=0)
+    for tol in (1e-12, 1e-6):
+        it = global_interest(P, rho, gamma, method="iterative", tol=tol)
+        assert np.abs(it - direct).max() <= tol  # the documented max-norm guarantee
+    dense = global_interest(P.toarray(), rho, gamma, method="iterative")
+    assert np.abs(dense - direct).max() <= 1e-12
+
+
+def test_auto_solver_is_chosen_by_size() -> None:
+    assert select_solver(sp.identity(DIRECT_MAX_STATES)) == "direct"
+    assert select_solver(sp.identity(DIRECT_MAX_STATES + 1)) == "iterative"
+    assert select_solver(np.eye(3), "iterative") == "iterative"
+    with pytest.raises(ValueError, match="method must be 'auto', 'direct' or 'iterative'"):
+        select_solver(np.eye(3), "lu")
+    # above the threshold "auto" gives the iterative answer, below the direct one, bit for bit
+    big = _grid_walk(71)  # 5,041 states
+    rho = smile_local_interest(big)
+    assert np.array_equal(global_interest(big, rho, 0.9),
+                          global_interest(big, rho, 0.9, method="iterative"))
+    np.testing.assert_array_equal(global_interest(CHAIN, [1.0, 0.0, 0.0], 0.5),
+                                  global_interest(CHAIN, [1.0, 0.0, 0.0], 0.5, method="direct"))
+
+
+def test_iterative_solve_reports_non_convergence() -> None:
+    with pytest.raises(RuntimeError, match="did not converge in max_iter=1"):
+        global_interest(_grid_walk(10), np.arange(100.0), 0.99, method="iterative", max_iter=1)
+    with pytest.raises(ValueError, match="tol must be a positive number"):
+        global_interest(CHAIN, np.zeros(3), 0.5, tol=0.0)
 
 
 @pytest.mark.parametrize("gamma", [-0.1, 1.0, 1.5, float("nan")])

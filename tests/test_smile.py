@@ -318,3 +318,20 @@ def test_more_bad_arguments() -> None:
 
     with pytest.raises(TypeError, match="DevelopmentCallback"):
         SMILe(env, **SMALL).develop(1, callback=CheckpointCallback(10, "/tmp"))  # type: ignore[arg-type]
+
+
+def test_record_names_the_interest_solver(developed: SMILe) -> None:
+    assert {r.interest_solver for r in developed.records} == {"direct"}  # 104 states
+    # a model of more than DIRECT_MAX_STATES visited states is solved iteratively
+    from smile_sb3.interest import DIRECT_MAX_STATES
+    from smile_sb3.model import TransitionModel
+
+    n = DIRECT_MAX_STATES + 10
+    agent = SMILe(gym.make("smile_sb3/FourRoom-v0"), seed=0)
+    model = TransitionModel(None)
+    for s in range(n - 1):
+        model.update(s, s + 1)
+        model.update(s + 1, s)
+    rec = IterationRecord(iteration=0)
+    agent.motivate(model, rec)
+    assert rec.interest_solver == "iterative"
