@@ -244,10 +244,11 @@ def global_interest(
     ``"direct"`` solves ``(Id - gamma P) I = rho`` (sparse LU for sparse ``P``). ``"iterative"``
     starts from a BiCGSTAB solve of the same system and finishes with iterative policy
     evaluation, Eq. 2 as the update rule, stopped when the update is below
-    ``tol * (1 - gamma)``; as ``P`` is (sub-)stochastic this bounds the error of ``I`` by
-    ``tol`` in max-norm whatever the Krylov step returned. ``"auto"`` (default) picks by size
-    (:func:`select_solver`): direct up to :data:`DIRECT_MAX_STATES` states, iterative above
-    (a 1e6-state random walk in about a second, without LU fill-in).
+    ``tol * (1 - gamma)`` (or when it is at rounding level); as ``P`` is (sub-)stochastic this
+    bounds the error of ``I`` by ``tol`` in max-norm whatever the Krylov step returned.
+    ``"auto"`` (default) picks by size (:func:`select_solver`): direct up to
+    :data:`DIRECT_MAX_STATES` states, iterative above (a 1e6-state random walk in about a
+    second, without LU fill-in).
 
     Args:
         P: transition matrix of shape ``(n_states, n_states)``.
@@ -299,24 +300,68 @@ def _iterative_interest(
     stop = tol * (1.0 - gamma)
     x = r.copy()
     if gamma > 0 and n > 1:
-        A = spla.LinearOperator((n, n), matvec=lambda v: v - G @ v, dtype=np.float64)
-        try:
-            y, _info = spla.bicgstab(
-                A, r, x0=x, rtol=0.0, atol=0.1 * stop, maxiter=min(max_iter, 1000)
-            )
-        except (ArithmeticError, ValueError):  # a breakdown: the sweeps below start from rho
-            y = x
-        if np.all(np.isfinite(y)):
-            x = np.asarray(y, dtype=np.float64)
+        y = _bicgstab(G, r, x, 0.1 * stop, min(max_iter, 1000))
+        if y is not None:
+            x = y
     for _ in range(max_iter):
         nxt = G @ x
         nxt += r
         x -= nxt
         gap = float(np.max(np.abs(x), initial=0.0))
         x = nxt
-        if gap <= stop:
+        # a change at rounding level ends it too (tol * (1 - gamma) may lie below it)
+        if gap <= stop or gap <= 8 * _EPS * float(np.max(np.abs(x), initial=0.0)):
             return np.asarray(x, dtype=np.float64).reshape(n)
     raise RuntimeError(f"global_interest did not converge in max_iter={max_iter} iterations")
+
+
+_EPS = float(np.finfo(np.float64).eps)
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> float:
+    # not BLAS: a threaded ddot is slow on a busy machine and its sum order depends on threads
+    return float(np.einsum("i,i->", a, b))
+
+
+def _bicgstab(
+    G: Matrix, b: np.ndarray, x0: np.ndarray, atol: float, maxiter: int
+) -> np.ndarray | None:
+    """BiCGSTAB (van der Vorst 1992) for ``(Id - G) x = b``, to max-norm residual ``atol``.
+
+    Returns ``None`` on a breakdown or a non-finite iterate (the caller falls back to sweeps).
+    """
+    x = x0.copy()
+    r = b - (x - G @ x)
+    r_hat = r.copy()
+    p = np.zeros_like(r)
+    v = np.zeros_like(r)
+    rho_old = alpha = omega = 1.0
+    for _ in range(maxiter):
+        if float(np.max(np.abs(r), initial=0.0)) <= atol:
+            break
+        rho = _dot(r_hat, r)
+        if rho == 0.0 or omega == 0.0:
+            break
+        beta = (rho / rho_old) * (alpha / omega)
+        p -= omega * v
+        p *= beta
+        p += r
+        v = p - G @ p
+        denom = _dot(r_hat, v)
+        if denom == 0.0:
+            break
+        alpha = rho / denom
+        r -= alpha * v  # r is now s
+        x += alpha * p
+        if float(np.max(np.abs(r), initial=0.0)) <= atol:
+            break
+        t = r - G @ r
+        tt = _dot(t, t)
+        omega = _dot(t, r) / tt if tt > 0 else 0.0
+        x += omega * r
+        r -= omega * t
+        rho_old = rho
+    return x if bool(np.all(np.isfinite(x))) else None
 
 
 @dataclass(frozen=True)
