@@ -9,23 +9,19 @@ import time
 import zipfile
 from collections import deque
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
-from stable_baselines3.common.callbacks import (
-    BaseCallback,
-    CallbackList,
-    ConvertCallback,
-    ProgressBarCallback,
-)
-from stable_baselines3.common.logger import Logger
-from stable_baselines3.common.utils import configure_logger
-from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 from smile_sb3.options import atomic_write_bytes, resolve_path
 from smile_sb3.spaces import shared_indexer
 from smile_sb3.wrappers.options_wrapper import check_gamma
+
+if TYPE_CHECKING:  # SB3 (and so torch) is imported only where a logger or callback is used
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.logger import Logger
+    from stable_baselines3.common.vec_env import VecEnv
 
 __all__ = ["OptionQLearning"]
 
@@ -186,6 +182,8 @@ class OptionQLearning:
     @property
     def logger(self) -> Logger:
         if self._logger is None:
+            from stable_baselines3.common.utils import configure_logger
+
             self._logger = configure_logger(self.verbose, None, "", True)
         return self._logger
 
@@ -196,6 +194,8 @@ class OptionQLearning:
     def get_env(self) -> VecEnv:
         """The training env as a one-env ``VecEnv`` (what SB3 callbacks expect)."""
         if self._vec_env is None:
+            from stable_baselines3.common.vec_env import DummyVecEnv
+
             env = self.env
             self._vec_env = DummyVecEnv([lambda: env])
         return self._vec_env
@@ -216,6 +216,13 @@ class OptionQLearning:
     def _init_callback(self, callback: Any, progress_bar: bool) -> BaseCallback | None:
         if callback is None and not progress_bar:
             return None
+        from stable_baselines3.common.callbacks import (
+            BaseCallback,
+            CallbackList,
+            ConvertCallback,
+            ProgressBarCallback,
+        )
+
         if isinstance(callback, list):
             callback = CallbackList(callback)
         elif callback is not None and not isinstance(callback, BaseCallback):
@@ -263,10 +270,13 @@ class OptionQLearning:
             self.num_timesteps = 0
             self.num_primitive_steps = 0
             self.num_episodes = 0
-        if self.tensorboard_log is not None or self._logger is None:
+        if self.tensorboard_log is not None:
+            from stable_baselines3.common.utils import configure_logger
+
             self._logger = configure_logger(
                 self.verbose, self.tensorboard_log, tb_log_name, reset_num_timesteps
             )
+        # else: the default logger (stdout at verbose=1) is made on first use, see .logger
         total_timesteps = int(total_timesteps) + (0 if reset_num_timesteps else self.num_timesteps)
         cb = self._init_callback(callback, progress_bar)
         if cb is not None:
