@@ -197,6 +197,22 @@ def _register(module: str, sub: Any) -> None:
     mod.add_cli(sub)
 
 
+def _output_lock(args: argparse.Namespace) -> Any:
+    """The lock a command holds for its whole run: ``develop --out`` and ``reproduce ... --out``
+    lock their folder, ``train --save`` its model file (see :mod:`smile_sb3._lock`)."""
+    import contextlib
+
+    from smile_sb3._lock import lock_output
+
+    if args.command in ("develop", "reproduce") and getattr(args, "out", None):
+        return lock_output(args.out)
+    if args.command == "train" and getattr(args, "save", None):
+        from smile_sb3.train import _zip_name
+
+        return lock_output(_zip_name(args.save), file=True, what="model file")
+    return contextlib.nullcontext()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``smile-sb3`` command; returns the exit status.
 
@@ -206,11 +222,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     parser = build_parser()
     args = parser.parse_args(argv)
+    from smile_sb3._lock import OutputLockedError
     from smile_sb3.options import OptionsFileError
 
     try:
-        return int(args.func(args) or 0)
-    except (CLIError, ValueError, TypeError, FileNotFoundError, OptionsFileError) as exc:
+        with _output_lock(args):
+            return int(args.func(args) or 0)
+    except (
+        CLIError,
+        ValueError,
+        TypeError,
+        FileNotFoundError,
+        OptionsFileError,
+        OutputLockedError,
+    ) as exc:
         print(f"smile-sb3: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -34,12 +34,6 @@ TINY = [
 ]  # fmt: skip
 
 
-def _strip(results: dict) -> dict:
-    r = dict(results)
-    r.pop("timing")
-    return r
-
-
 # --- the protocol at a tiny scale ------------------------------------------------------------
 @pytest.mark.filterwarnings("ignore:SMILe. the interest function is flat")  # tiny budgets
 def test_tiny_protocol_files_table_and_jobs_invariance(tmp_path: Path, capsys) -> None:
@@ -57,9 +51,18 @@ def test_tiny_protocol_files_table_and_jobs_invariance(tmp_path: Path, capsys) -
         "random_dev0.zip",
         "smile_dev0.zip",
     ]
+    out3 = tmp_path / "j2-again"
+    assert main(
+        ["reproduce", "four-room", *TINY, "--jobs", "2", "--out", str(out3), "--no-figures",
+         "--no-progress"]
+    ) == 0  # fmt: skip
+    # the same bytes whatever --jobs is, and run to run: wall times live in timing.json
+    assert (out1 / "results.json").read_bytes() == (out2 / "results.json").read_bytes()
+    assert (out2 / "results.json").read_bytes() == (out3 / "results.json").read_bytes()
     r1 = json.loads((out1 / "results.json").read_text())
-    r2 = json.loads((out2 / "results.json").read_text())
-    assert _strip(r1) == _strip(r2)  # identical whatever --jobs is
+    assert "timing" not in r1
+    timing = json.loads((out1 / "timing.json").read_text())
+    assert timing["jobs"] == 1 and timing["wall_s"] > 0 and timing["task_primitive_steps"] > 0
     assert (out1 / "table.md").read_text() == (out2 / "table.md").read_text()
     # shapes
     assert len(r1["goals"]) == 10 and 0 not in r1["goals"]  # the start is not a goal

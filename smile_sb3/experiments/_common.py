@@ -87,6 +87,60 @@ def check_jobs(jobs: int) -> int:
     return int(jobs)
 
 
+def _exit_with_parent(parent: int, poll_s: float = 0.5) -> None:
+    """Make this (worker) process exit when process ``parent`` dies, even by ``SIGKILL``.
+
+    Linux: ``prctl(PR_SET_PDEATHSIG, SIGTERM)`` (the kernel signals us when our parent dies);
+    everywhere, also a daemon thread that checks every ``poll_s`` seconds that ``parent`` is
+    alive (this covers other systems, a worker whose direct parent is not ``parent``, e.g. a
+    forkserver, and a parent that died before the ``prctl``).
+    """
+    import signal
+    import sys
+    import threading
+    import time
+
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, int(signal.SIGTERM), 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+        except (OSError, AttributeError):
+            pass
+
+    direct = os.getppid()
+
+    def alive() -> bool:
+        if direct == parent and os.getppid() != direct:
+            return False  # re-parented: our parent died (maybe not yet reaped, a zombie)
+        try:
+            os.kill(parent, 0)
+        except ProcessLookupError:
+            return False
+        except OSError:
+            return True  # e.g. PermissionError: it exists
+        return True
+
+    if not alive():
+        os._exit(1)
+
+    def watch() -> None:
+        while alive():
+            time.sleep(poll_s)
+        os._exit(1)  # an orphaned worker: nobody will ever read its results
+
+    threading.Thread(target=watch, name="parent-watch", daemon=True).start()
+
+
+def _worker_init(
+    parent: int, initializer: Callable[..., None] | None, initargs: tuple[Any, ...]
+) -> None:
+    _exit_with_parent(parent)
+    if initializer is not None:
+        initializer(*initargs)
+
+
 def run_tasks(
     fn: Callable[[T], R],
     tasks: Sequence[T],
@@ -101,7 +155,8 @@ def run_tasks(
     """``[fn(t) for t in tasks]``, in a process pool when ``jobs > 1``.
 
     The result list is in task order whatever ``jobs`` is; as long as ``fn`` seeds itself from
-    the task (see :func:`task_seed`), results are identical for every ``jobs``.
+    the task (see :func:`task_seed`), results are identical for every ``jobs``. Workers exit
+    when this process dies, even by ``SIGKILL`` (no orphans).
 
     Args:
         fn: a picklable (module-level) function of one task.
@@ -133,7 +188,9 @@ def run_tasks(
             return out
         cs = chunksize or max(1, min(64, n // (8 * jobs)))
         with ProcessPoolExecutor(
-            max_workers=min(jobs, n), initializer=initializer, initargs=initargs
+            max_workers=min(jobs, n),
+            initializer=_worker_init,
+            initargs=(os.getpid(), initializer, initargs),
         ) as ex:
             for r in ex.map(fn, tasks, chunksize=cs):
                 out.append(r)

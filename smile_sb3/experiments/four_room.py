@@ -107,7 +107,7 @@ class FourRoomConfig:
     jobs: int = 1
     """worker processes (0: all CPUs); results do not depend on it"""
     out: str = "runs/four_room"
-    """output folder (results.json, table.md, PNG figures, option files)"""
+    """output folder (results.json, timing.json, table.md, PNG figures, option files)"""
     episodes: int = 100
     """learning episodes per goal (the paper: 100)"""
     step_cap: int = 1000
@@ -615,6 +615,9 @@ def plot_learning_curves(curves: dict[str, Any], episodes: int, path: Path) -> N
 def run(cfg: FourRoomConfig) -> dict[str, Any]:
     """Run the whole protocol; write ``results.json``, ``table.md``, figures and option files.
 
+    ``results.json`` depends on the configuration only (the same bytes for every run and every
+    ``--jobs``); wall times and throughput go to ``timing.json``.
+
     Returns:
         the results dict (also in ``results.json``).
     """
@@ -721,7 +724,7 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
         results["subgoal_density"] = dens.tolist()
     t_end = time.perf_counter()
     dev_steps = sum(d["primitive_steps"] for d in dev)
-    results["timing"] = {
+    timing = {
         "jobs": jobs,
         "wall_s": t_end - t_start,
         "development_s": t_dev - t_start,
@@ -734,6 +737,7 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
     table = format_table(results)
     atomic_write_bytes(out / "table.md", table.encode())
     atomic_write_bytes(out / "results.json", json.dumps(results, indent=1).encode())
+    atomic_write_bytes(out / "timing.json", (json.dumps(timing, indent=1) + "\n").encode())
     return results
 
 
@@ -745,7 +749,7 @@ def add_cli(subparsers: Any) -> None:
         help="Four-Room Table 1 and Fig. 3 (SMILe §4.1)",
         description="Reproduce SMILe's Four-Room experiment: develop options (SMILe and random "
         "goals), learn many random goals with Q-learning with primitives / random options / "
-        "SMILe options, and write results.json, table.md and PNG figures to --out.",
+        "SMILe options, and write results.json, timing.json, table.md and PNG figures to --out.",
     )
     add_dataclass_args(p, FourRoomConfig)
     p.set_defaults(func=_run_cli)
@@ -755,7 +759,7 @@ def _run_cli(args: Any) -> int:
     cfg = dataclass_from_args(FourRoomConfig, args)
     results = run(cfg)
     print(format_table(results), end="")
-    t = results["timing"]
+    t = json.loads((Path(cfg.out) / "timing.json").read_text())
     print(
         f"\nwall time {t['wall_s']:.1f} s with {t['jobs']} jobs; "
         f"{t['task_primitive_steps']:,} task primitive steps "
