@@ -295,19 +295,20 @@ def _iterative_interest(
     P: Matrix, r: np.ndarray, gamma: float, tol: float, max_iter: int
 ) -> np.ndarray:
     """BiCGSTAB on ``(Id - gamma P) I = rho``, then Eq. 2 sweeps to a change < ``tol (1-gamma)``."""
-    G = gamma * (sp.csr_matrix(P) if sp.issparse(P) else np.asarray(P, dtype=np.float64))
+    M = sp.csr_matrix(P) if sp.issparse(P) else np.asarray(P, dtype=np.float64)  # no copy
     n = r.size
     stop = tol * (1.0 - gamma)
     x = r.copy()
     if gamma > 0 and n > 1:
-        y = _bicgstab(G, r, x, 0.1 * stop, min(max_iter, 1000))
+        y = _bicgstab(M, gamma, r, x, 0.1 * stop, min(max_iter, 1000))
         if y is not None:
             x = y
     for _ in range(max_iter):
-        nxt = G @ x
+        nxt = M @ x
+        nxt *= gamma
         nxt += r
         x -= nxt
-        gap = float(np.max(np.abs(x), initial=0.0))
+        gap = _max_abs(x, x)
         x = nxt
         # a change at rounding level ends it too (tol * (1 - gamma) may lie below it)
         if gap <= stop or gap <= 8 * _EPS * float(np.max(np.abs(x), initial=0.0)):
@@ -323,43 +324,62 @@ def _dot(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.einsum("i,i->", a, b))
 
 
-def _bicgstab(
-    G: Matrix, b: np.ndarray, x0: np.ndarray, atol: float, maxiter: int
-) -> np.ndarray | None:
-    """BiCGSTAB (van der Vorst 1992) for ``(Id - G) x = b``, to max-norm residual ``atol``.
+def _max_abs(a: np.ndarray, scratch: np.ndarray) -> float:
+    np.abs(a, out=scratch)
+    return float(scratch.max(initial=0.0))
 
+
+def _bicgstab(
+    M: Matrix, gamma: float, b: np.ndarray, x0: np.ndarray, atol: float, maxiter: int
+) -> np.ndarray | None:
+    """BiCGSTAB (van der Vorst 1992) for ``(Id - gamma M) x = b``, to max-norm residual ``atol``.
+
+    In-place vector updates with one scratch vector (memory: 7 vectors and no copy of ``M``).
     Returns ``None`` on a breakdown or a non-finite iterate (the caller falls back to sweeps).
     """
+
+    def apply(v: np.ndarray) -> np.ndarray:  # (Id - gamma M) v, in a new vector
+        w = np.asarray(M @ v, dtype=np.float64)
+        w *= -gamma
+        w += v
+        return w
+
     x = x0.copy()
-    r = b - (x - G @ x)
+    r = b - apply(x)
     r_hat = r.copy()
     p = np.zeros_like(r)
     v = np.zeros_like(r)
+    tmp = np.empty_like(r)
     rho_old = alpha = omega = 1.0
     for _ in range(maxiter):
-        if float(np.max(np.abs(r), initial=0.0)) <= atol:
+        if _max_abs(r, tmp) <= atol:
             break
         rho = _dot(r_hat, r)
         if rho == 0.0 or omega == 0.0:
             break
         beta = (rho / rho_old) * (alpha / omega)
-        p -= omega * v
+        np.multiply(v, omega, out=tmp)
+        p -= tmp
         p *= beta
         p += r
-        v = p - G @ p
+        v = apply(p)
         denom = _dot(r_hat, v)
         if denom == 0.0:
             break
         alpha = rho / denom
-        r -= alpha * v  # r is now s
-        x += alpha * p
-        if float(np.max(np.abs(r), initial=0.0)) <= atol:
+        np.multiply(v, alpha, out=tmp)
+        r -= tmp  # r is now s
+        np.multiply(p, alpha, out=tmp)
+        x += tmp
+        if _max_abs(r, tmp) <= atol:
             break
-        t = r - G @ r
+        t = apply(r)
         tt = _dot(t, t)
         omega = _dot(t, r) / tt if tt > 0 else 0.0
-        x += omega * r
-        r -= omega * t
+        np.multiply(r, omega, out=tmp)
+        x += tmp
+        t *= omega
+        r -= t
         rho_old = rho
     return x if bool(np.all(np.isfinite(x))) else None
 
