@@ -4,7 +4,7 @@ DESIGN.md ("Dependency direction"): cli -> experiments -> smile -> skills -> wra
 smdp_dqn -> options -> spaces / model / interest. The modules it does not name sit here:
 ``train``, ``zoo`` and ``_cli_common`` beside the experiments (sub-commands of the CLI), the
 package's ``__init__`` (the facade users import) just above ``smile``, and ``_validation``,
-``plotting``, ``envs`` and ``callbacks`` on the ground floor with ``spaces``.
+``_lock``, ``plotting``, ``envs`` and ``callbacks`` on the ground floor with ``spaces``.
 
 Every import counts, wherever it is written (module level or inside a function: a lazy import
 is an import), and so does a module name passed as a string to ``importlib.import_module``
@@ -47,6 +47,7 @@ FLOORS: list[tuple[str, ...]] = [
         "smile_sb3.model",
         "smile_sb3.interest",
         "smile_sb3._validation",
+        "smile_sb3._lock",
         "smile_sb3.plotting",
         "smile_sb3.envs",
         "smile_sb3.callbacks",
