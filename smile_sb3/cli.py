@@ -118,12 +118,12 @@ def _run_develop(args: argparse.Namespace) -> int:
     print(f"{len(options)} skills, subgoals {options.subgoals}")
     print(f"wrote {path} and {out / 'records.json'}")
     if grid_layout(env) is not None and agent.records:
-        last = next((r for r in reversed(agent.records) if r.interest), None)
+        last = next((r for r in reversed(agent.records) if r.visited_interest), None)
         first = agent.records[0]
         png = out / "interest_map.png"
         plot_interest_map(
             env,
-            first.interest if first.interest else last.interest,  # type: ignore[union-attr]
+            first.interest if first.visited_interest else last.interest,  # type: ignore[union-attr]
             options.subgoals,
             png,
             title=f"{args.env}: interest (iteration 1) and subgoals",

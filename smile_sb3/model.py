@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -52,42 +54,111 @@ class TransitionModel:
                     f"state id {self._max_id} is outside the model's n_states={self._n_fixed}"
                 )
 
-    def count_matrix(self) -> sp.csr_matrix:
-        """Raw counts ``C[s, s']`` as a CSR matrix of shape ``(n_states, n_states)``."""
-        n = self.n_states
+    def states(self) -> np.ndarray:
+        """Sorted ids of the states seen (left or entered at least once), shape ``(m,)``.
+
+        Example:
+            >>> m = TransitionModel(10 ** 7); m.update(7, 3); m.update(3, 7)
+            >>> m.states().tolist(), m.matrix(m.states()).toarray().tolist()
+            ([3, 7], [[0.0, 1.0], [1.0, 0.0]])
+        """
         if not self.counts:
-            return sp.csr_matrix((n, n), dtype=np.float64)
-        keys = np.fromiter(
-            (k for kk in self.counts for k in kk), dtype=np.int64, count=2 * len(self.counts)
-        ).reshape(-1, 2)
-        vals = np.fromiter(self.counts.values(), dtype=np.float64, count=len(self.counts))
-        return sp.csr_matrix((vals, (keys[:, 0], keys[:, 1])), shape=(n, n))
+            return np.zeros(0, dtype=np.int64)
+        return np.unique(self._keys(self.counts, 2))
 
-    def out_counts(self) -> np.ndarray:
-        """Number of recorded decisions taken from each state, shape ``(n_states,)``."""
-        return np.asarray(self.count_matrix().sum(axis=1)).ravel()
+    @staticmethod
+    def _keys(counts: dict[Any, int], width: int) -> np.ndarray:
+        return np.fromiter(
+            (k for kk in counts for k in kk), dtype=np.int64, count=width * len(counts)
+        ).reshape(-1, width)
 
-    def matrix(self) -> sp.csr_matrix:
-        """Row-normalised ``P[s, s']``; rows of states never left are all zero."""
-        c = self.count_matrix()
-        rows = np.asarray(c.sum(axis=1)).ravel()
-        inv = np.divide(1.0, rows, out=np.zeros_like(rows), where=rows > 0)
-        return sp.csr_matrix(sp.diags(inv) @ c)
+    def _sparse(
+        self, keys: np.ndarray, vals: np.ndarray, states: np.ndarray | None, normalise: bool
+    ) -> sp.csr_matrix:
+        """CSR of ``(row, col) -> val`` (rows / cols ``keys[:, 0]`` / ``keys[:, -1]``).
 
-    def action_matrices(self, n_actions: int) -> list[sp.csr_matrix]:
-        """Row-normalised ``P_a[s, s']`` for each action ``a`` (zero rows where untried)."""
+        ``normalise`` divides by the full row sums; ``states`` keeps those rows and columns only,
+        renumbered ``0..m-1`` in that order (a sorted array of ids): no ``O(n_states)`` work.
+        """
+        rows, cols = keys[:, 0], keys[:, -1]
+        if normalise and vals.size:
+            uniq, inv = np.unique(rows, return_inverse=True)
+            tot = np.bincount(inv, weights=vals, minlength=uniq.size)
+            vals = vals * (1.0 / tot)[inv]
         n = self.n_states
+        if states is not None:
+            states = np.asarray(states, dtype=np.int64)
+            n = states.size
+            r, c = _positions(states, rows), _positions(states, cols)
+            keep = (r >= 0) & (c >= 0)
+            rows, cols, vals = r[keep], c[keep], vals[keep]
+        m = sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
+        m.sum_duplicates()
+        m.sort_indices()
+        return m
+
+    def count_matrix(self, states: np.ndarray | None = None) -> sp.csr_matrix:
+        """Raw counts ``C[s, s']`` as a CSR matrix of shape ``(n_states, n_states)``.
+
+        With ``states`` (sorted ids, e.g. :meth:`states`): only those rows and columns.
+        """
+        if not self.counts:
+            n = self.n_states if states is None else len(states)
+            return sp.csr_matrix((n, n), dtype=np.float64)
+        vals = np.fromiter(self.counts.values(), dtype=np.float64, count=len(self.counts))
+        return self._sparse(self._keys(self.counts, 2), vals, states, normalise=False)
+
+    def out_counts(self, states: np.ndarray | None = None) -> np.ndarray:
+        """Number of recorded decisions taken from each state, shape ``(n_states,)``.
+
+        With ``states`` (sorted ids): for those states only, shape ``(len(states),)``.
+        """
+        if states is None:
+            return np.asarray(self.count_matrix().sum(axis=1)).ravel()
+        states = np.asarray(states, dtype=np.int64)
+        out = np.zeros(states.size, dtype=np.float64)
+        if self.counts:
+            keys = self._keys(self.counts, 2)
+            vals = np.fromiter(self.counts.values(), dtype=np.float64, count=len(self.counts))
+            pos = _positions(states, keys[:, 0])
+            np.add.at(out, pos[pos >= 0], vals[pos >= 0])
+        return out
+
+    def matrix(self, states: np.ndarray | None = None) -> sp.csr_matrix:
+        """Row-normalised ``P[s, s']``; rows of states never left are all zero.
+
+        With ``states`` (sorted ids): ``P`` restricted to those rows and columns (rows keep
+        their full normalisation).
+        """
+        if not self.counts:
+            return self.count_matrix(states)
+        vals = np.fromiter(self.counts.values(), dtype=np.float64, count=len(self.counts))
+        return self._sparse(self._keys(self.counts, 2), vals, states, normalise=True)
+
+    def action_matrices(
+        self, n_actions: int, states: np.ndarray | None = None
+    ) -> list[sp.csr_matrix]:
+        """Row-normalised ``P_a[s, s']`` for each action ``a`` (zero rows where untried).
+
+        With ``states`` (sorted ids): restricted to those rows and columns, as :meth:`matrix`.
+        """
+        n = self.n_states if states is None else len(states)
+        keys = self._keys(self.action_counts, 3) if self.action_counts else None
+        vals = np.fromiter(
+            self.action_counts.values(), dtype=np.float64, count=len(self.action_counts)
+        )
         out = []
         for a in range(n_actions):
-            items = [(s, s2, c) for (s, aa, s2), c in self.action_counts.items() if aa == a]
-            if items:
-                arr = np.asarray(items, dtype=np.float64)
-                c = sp.csr_matrix(
-                    (arr[:, 2], (arr[:, 0].astype(int), arr[:, 1].astype(int))), shape=(n, n)
-                )
-            else:
-                c = sp.csr_matrix((n, n), dtype=np.float64)
-            rows = np.asarray(c.sum(axis=1)).ravel()
-            inv = np.divide(1.0, rows, out=np.zeros_like(rows), where=rows > 0)
-            out.append(sp.csr_matrix(sp.diags(inv) @ c))
+            if keys is None or not (sel := keys[:, 1] == a).any():
+                out.append(sp.csr_matrix((n, n), dtype=np.float64))
+                continue
+            out.append(self._sparse(keys[sel], vals[sel], states, normalise=True))
         return out
+
+
+def _positions(states: np.ndarray, ids: np.ndarray) -> np.ndarray:
+    """Index of each of ``ids`` in the sorted ``states``, ``-1`` where absent."""
+    if states.size == 0:
+        return np.full(ids.shape, -1, dtype=np.int64)
+    pos = np.minimum(np.searchsorted(states, ids), states.size - 1)
+    return np.where(states[pos] == ids, pos, -1)

@@ -35,6 +35,7 @@ from smile_sb3.options import Option, OptionSet, OptionsFileError, atomic_write_
 from smile_sb3.skills.base import AcquiredSkill, AcquisitionSettings, SkillLearner, SkillTask
 from smile_sb3.skills.tabular import TabularSkillLearner
 from smile_sb3.spaces import StateIndexer
+from smile_sb3.tabular import PerState
 from smile_sb3.wrappers.options_wrapper import OptionsWrapper
 
 __all__ = ["IterationRecord", "SMILe", "SkillLearner", "TabularSkillLearner"]
@@ -60,12 +61,17 @@ class IterationRecord:
     """Babbling phases run in this iteration (1 + the repeated ones)."""
     repeated_babbling: int = 0
     """How many times the motivating phase found nothing interesting and babbling was redone."""
-    babbling_counts: list[int] = field(default_factory=list)
-    """Decisions taken from each state in the last babbling phase, shape ``(n_states,)``."""
-    local_interest: list[float] = field(default_factory=list)
-    """``rho`` of the last motivating phase (0 outside the modelled states)."""
-    interest: list[float] = field(default_factory=list)
-    """``I`` of the last motivating phase (``nan`` outside the candidate states)."""
+    n_states: int = 0
+    """Number of states of the state space (the length of the dense views below)."""
+    visited_states: list[int] = field(default_factory=list)
+    """The states of the last babbling phase's model (left or entered), sorted: only these
+    are stored, so that a record's size grows with what the agent visited."""
+    visited_counts: list[int] = field(default_factory=list)
+    """Decisions taken from each of ``visited_states`` in the last babbling phase."""
+    visited_local_interest: list[float] = field(default_factory=list)
+    """``rho`` of the last motivating phase at each of ``visited_states``."""
+    visited_interest: list[float] = field(default_factory=list)
+    """``I`` of the last motivating phase at each of ``visited_states``."""
     subgoal: int | None = None
     """The chosen subgoal, or ``None`` if nothing interesting was found."""
     prominence: float = 0.0
@@ -84,11 +90,75 @@ class IterationRecord:
     seconds: dict[str, float] = field(default_factory=dict)
     """Wall time per phase (not part of determinism checks)."""
 
+    # --- dense views over all n_states states (built on access; large for large spaces) ---
+    def dense(self, name: str) -> np.ndarray:
+        """``"babbling_counts"``, ``"local_interest"`` or ``"interest"`` over all states.
+
+        Counts and ``rho`` are 0 outside ``visited_states``, ``I`` is ``nan`` there.
+
+        Example:
+            >>> rec = IterationRecord(0, n_states=4, visited_states=[1, 3],
+            ...                       visited_interest=[0.5, 2.0])
+            >>> rec.dense("interest").tolist()
+            [nan, 0.5, nan, 2.0]
+            >>> rec.interest
+            [None, 0.5, None, 2.0]
+        """
+        sparse = {
+            "babbling_counts": (self.visited_counts, 0, np.int64),
+            "local_interest": (self.visited_local_interest, 0.0, np.float64),
+            "interest": (self.visited_interest, np.nan, np.float64),
+        }
+        if name not in sparse:
+            raise ValueError(f"name must be one of {sorted(sparse)}, got {name!r}")
+        values, fill, dtype = sparse[name]
+        n = max(self.n_states, max(self.visited_states, default=-1) + 1)
+        out = np.full(n, fill, dtype=dtype)
+        if values:
+            out[np.asarray(self.visited_states, dtype=np.int64)] = values
+        return out
+
+    @property
+    def babbling_counts(self) -> list[int]:
+        """Decisions taken from each state in the last babbling phase, length ``n_states``."""
+        return self.dense("babbling_counts").tolist()  # type: ignore[no-any-return]
+
+    @property
+    def local_interest(self) -> list[float]:
+        """``rho`` of the last motivating phase, length ``n_states`` (0 outside the visited)."""
+        return self.dense("local_interest").tolist()  # type: ignore[no-any-return]
+
+    @property
+    def interest(self) -> list[float | None]:
+        """``I`` of the last motivating phase, length ``n_states`` (``None`` where unvisited)."""
+        if not self.visited_interest:
+            return []
+        return [None if np.isnan(v) else v for v in self.dense("interest").tolist()]
+
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> IterationRecord:
+        """The record of :meth:`to_dict`; also reads the dense lists of older versions."""
+        d = dict(d)
+        old = {k: d.pop(k) for k in ("babbling_counts", "local_interest", "interest") if k in d}
+        if old and "visited_states" not in d:
+            counts, rho, I_ = (
+                old.get(k) or [] for k in ("babbling_counts", "local_interest", "interest")
+            )
+            n = max(len(counts), len(rho), len(I_))
+            if I_:
+                states = [s for s, v in enumerate(I_) if v is not None]
+            else:
+                states = [s for s, c in enumerate(counts) if c]
+            d.update(
+                n_states=n,
+                visited_states=states,
+                visited_counts=[int(counts[s]) for s in states] if counts else [],
+                visited_local_interest=[float(rho[s]) for s in states] if rho else [],
+                visited_interest=[float(I_[s]) for s in states] if I_ else [],
+            )
         return cls(**d)
 
 
@@ -345,7 +415,7 @@ class SMILe:
         rng = np.random.default_rng(seed)
         model = TransitionModel(None if self.indexer.growing else self._n_states())
         masks = wrapper.mask_table()
-        avail = None if masks is None else [np.flatnonzero(r).tolist() for r in masks]
+        avail = None if masks is None else PerState(lambda s: np.flatnonzero(masks[s]).tolist())
         index = self.indexer.index
         events: dict[str, int] = {}
         prims = decisions = 0
@@ -372,11 +442,10 @@ class SMILe:
                     break
             obs, _ = wrapper.reset()
         if record is not None:
-            n = max(self._n_states(), model.n_states)
-            counts = np.zeros(n, dtype=np.int64)
-            oc = model.out_counts()
-            counts[: oc.size] = oc
-            record.babbling_counts = counts.tolist()
+            states = model.states()
+            record.n_states = max(self._n_states(), model.n_states)
+            record.visited_states = states.tolist()
+            record.visited_counts = model.out_counts(states).astype(np.int64).tolist()
             record.events = dict(sorted(events.items()))
             record.steps["babbling_primitive"] = record.steps.get("babbling_primitive", 0) + prims
             record.steps["babbling_decisions"] = (
@@ -389,24 +458,18 @@ class SMILe:
 
     def motivate(self, model: TransitionModel, record: IterationRecord | None = None) -> int | None:
         """The motivating phase: ``rho`` (local measure), ``I`` (Eq. 2), subgoal or ``None``."""
-        P = model.matrix()
-        n = P.shape[0]
+        # everything on the states seen (left or entered), never on all n_states
+        idx = model.states()
+        Psub = model.matrix(idx)
         measure = get_local_interest(self.local_interest)
-        context: dict[str, Any] = {"counts": model.out_counts()}
+        out_sub = model.out_counts(idx)
+        sub_ctx: dict[str, Any] = {"counts": out_sub}
         if self.local_interest not in ("smile", "entropy"):  # controllability and custom ones
-            context["action_matrices"] = model.action_matrices(self.options.n_actions)
-        out = model.out_counts()
-        seen = (out > 0) | (np.asarray(P.sum(axis=0)).ravel() > 0)
-        idx = np.flatnonzero(seen)
-        Psub = P[idx][:, idx]
-        sub_ctx = dict(context)
-        if "action_matrices" in sub_ctx:
-            sub_ctx["action_matrices"] = [Pa[idx][:, idx] for Pa in sub_ctx["action_matrices"]]
-        sub_ctx["counts"] = out[idx]
+            sub_ctx["action_matrices"] = model.action_matrices(self.options.n_actions, idx)
         rho_sub = np.asarray(measure(Psub, **sub_ctx), dtype=np.float64)
         solver = select_solver(Psub)
         I_sub = global_interest(Psub, rho_sub, self.interest_gamma, method=solver)
-        cand = out[idx] >= self.min_visits
+        cand = out_sub >= self.min_visits
         exclude = []
         if self.exclude_known_subgoals:
             pos = {int(s): i for i, s in enumerate(idx)}
@@ -414,12 +477,11 @@ class SMILe:
         choice = choose_subgoal(I_sub, cand, self.interest_gamma, self.min_prominence, exclude)
         subgoal = None if choice.subgoal is None else int(idx[choice.subgoal])
         if record is not None:
-            rho = np.zeros(n)
-            rho[idx] = rho_sub
-            interest = np.full(n, np.nan)
-            interest[idx] = I_sub
-            record.local_interest = rho.tolist()
-            record.interest = [None if np.isnan(v) else float(v) for v in interest]  # type: ignore[misc]
+            record.n_states = max(record.n_states, self._n_states(), model.n_states)
+            record.visited_states = idx.tolist()
+            record.visited_counts = out_sub.astype(np.int64).tolist()
+            record.visited_local_interest = rho_sub.tolist()
+            record.visited_interest = I_sub.tolist()
             record.prominence = choice.prominence
             record.subgoal = subgoal
             record.argmax_state = int(idx[int(np.argmax(I_sub))]) if idx.size else None
@@ -487,7 +549,8 @@ class SMILe:
         total = c.sum()
         if total <= 0:
             return init
-        order = np.argsort(-c, kind="stable")
+        nz = np.flatnonzero(c > 0)  # the states visited, in id order (the others never join)
+        order = nz[np.argsort(-c[nz], kind="stable")]
         cum = np.cumsum(c[order])
         k = int(np.searchsorted(cum, self.initiation_coverage * total - 1e-9)) + 1
         init[order[:k]] = True

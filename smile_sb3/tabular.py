@@ -59,6 +59,28 @@ class _Uniforms:
         self.i = 0
 
 
+class PerState(dict):  # type: ignore[type-arg]
+    """Rows of a per-state table made on first use: ``rows[s]`` is ``make(s)``, cached.
+
+    A ``dict`` (C-speed lookups once made), so that a table costs memory and time in the
+    states visited, not in the size of the state space.
+
+    Example:
+        >>> rows = PerState(lambda s: [0.0] * 2)
+        >>> rows[10 ** 9][1], len(rows)
+        (0.0, 1)
+    """
+
+    def __init__(self, make: Any) -> None:
+        super().__init__()
+        self.make = make
+
+    def __missing__(self, s: int) -> Any:
+        row = self.make(s)
+        self[s] = row
+        return row
+
+
 class _OptionTables:
     """What interruption and intra-option learning read about the options, per state (cached).
 
@@ -74,12 +96,12 @@ class _OptionTables:
         self._match: dict[int, list[list[int]]] = {}
         self._stops: dict[int, list[bool]] = {}
         self._init: dict[int, list[bool]] = {}
-        #: for a fixed state space, the tables as lists (the fast path)
-        self.match_list: list[list[list[int]]] | None = None
-        self.stops_list: list[list[bool]] | None = None
+        #: for a fixed state space, the tables indexed by state (the fast path; made lazily)
+        self.match_list: PerState | None = None
+        self.stops_list: PerState | None = None
         if n_states is not None:
-            self.match_list = [self.match(s) for s in range(n_states)]
-            self.stops_list = [self.stops(s) for s in range(n_states)]
+            self.match_list = PerState(self.match)
+            self.stops_list = PerState(self.stops)
 
     def resolve(self, j: int, s: int) -> int:
         """The primitive option ``j``'s policy takes in ``s``, or ``-1`` if a call cannot start."""
@@ -237,9 +259,10 @@ class OptionQLearning:
                 "sums the rewards inside options and gives info['option_discount']: use the same"
             )
         self.n_actions = int(env.action_space.n)
-        self._q: list[list[float]] = [
-            [self.initial_q] * self.n_actions for _ in range(self.indexer.n_states)
-        ]
+        row0 = [self.initial_q] * self.n_actions
+        # Q rows are made on first use: memory and time in the states visited
+        self._q: PerState = PerState(lambda s: row0.copy())
+        self._n_rows = 0 if self.indexer.growing else self.indexer.n_states
         self.rng = np.random.default_rng(seed)
         self._u = _Uniforms(self.rng)
         self.num_timesteps = 0
@@ -254,8 +277,9 @@ class OptionQLearning:
         self._seeded = False
         self._logger: Logger | None = None
         self._vec_env: VecEnv | None = None
-        self._avail: list[list[int]] | None = None
-        self._avail_mask: list[list[bool]] | None = None
+        self._avail: PerState | None = None
+        self._avail_mask: PerState | None = None
+        self._mask_table: np.ndarray | None = None
         self._mask_fn: Any = None
         self._setup_masks()
         self._n_prim = self.n_actions
@@ -328,8 +352,9 @@ class OptionQLearning:
             table_fn = None
         table = table_fn() if callable(table_fn) else None
         if table is not None:
-            self._avail = [np.flatnonzero(row).tolist() for row in table]
-            self._avail_mask = table.tolist()
+            self._mask_table = table
+            self._avail = PerState(lambda s: np.flatnonzero(table[s]).tolist())
+            self._avail_mask = PerState(lambda s: table[s].tolist())
             self._mask_fn = None
             return
         self._avail = None
@@ -339,14 +364,32 @@ class OptionQLearning:
             self._mask_fn = None
 
     def _grow(self, s: int) -> None:
-        while s >= len(self._q):
-            self._q.append([self.initial_q] * self.n_actions)
+        if s >= self._n_rows:
+            self._n_rows = s + 1
 
     # --- SB3-like accessors --------------------------------------------------------------
     @property
+    def q_shape(self) -> tuple[int, int]:
+        """Shape of :attr:`q_table` (without making it)."""
+        return self._n_rows, self.n_actions
+
+    def visited_q(self) -> tuple[np.ndarray, np.ndarray]:
+        """The rows of ``Q`` made so far: ``(states, values)``, sorted by state.
+
+        Every other row is ``initial_q`` everywhere. Costs memory in the visited states only
+        (:attr:`q_table` makes all ``n_states`` rows).
+        """
+        states = np.fromiter(sorted(self._q), dtype=np.int64, count=len(self._q))
+        values = np.array([self._q[int(s)] for s in states], dtype=np.float64)
+        return states, values.reshape(states.size, self.n_actions)
+
+    @property
     def q_table(self) -> np.ndarray:
         """``Q`` as an ``(n_states, n_actions)`` array (a copy; assign to replace it)."""
-        return np.array(self._q, dtype=np.float64).reshape(len(self._q), self.n_actions)
+        q = np.full(self.q_shape, self.initial_q, dtype=np.float64)
+        states, values = self.visited_q()
+        q[states] = values
+        return q
 
     @q_table.setter
     def q_table(self, value: np.ndarray) -> None:
@@ -355,7 +398,11 @@ class OptionQLearning:
             raise ValueError(
                 f"q_table must have shape (n_states, {self.n_actions}), got {arr.shape}"
             )
-        self._q = arr.tolist()
+        self._q.clear()
+        keep = np.flatnonzero((arr != self.initial_q).any(axis=1))  # the others are initial_q
+        for s, row in zip(keep.tolist(), arr[keep].tolist()):
+            self._q[s] = row
+        self._n_rows = max(arr.shape[0], 0 if self.indexer.growing else self.indexer.n_states)
 
     @property
     def logger(self) -> Logger:
@@ -697,7 +744,7 @@ class OptionQLearning:
             self._grow(s)
             if masks is not None:
                 acts = np.flatnonzero(masks[min(i, len(masks) - 1)]).tolist()
-            elif self._avail is not None and s < len(self._avail):
+            elif self._avail is not None:
                 acts = self._avail[s]
             else:
                 acts = list(range(self.n_actions))
@@ -816,12 +863,22 @@ class OptionQLearning:
 
     def greedy_policy(self, masks: np.ndarray | None = None) -> np.ndarray:
         # masks: (n_states, n_actions) availability; default the env's (fixed) table
-        """Greedy action per state (lowest id among ties), respecting ``masks`` if given."""
-        q = self.q_table
-        if masks is None and self._avail is not None:
-            masks = np.zeros_like(q, dtype=bool)
-            for s, acts in enumerate(self._avail):
-                masks[s, acts] = True
+        """Greedy action per state (lowest id among ties), respecting ``masks`` if given.
+
+        Unvisited states (``Q = initial_q`` everywhere) get their lowest available action;
+        the cost is in the visited states plus one vectorised pass over ``masks``.
+        """
+        n = self._n_rows
+        if masks is None:
+            masks = self._mask_table
         if masks is not None:
-            q = np.where(masks[: q.shape[0]], q, -np.inf)
-        return np.argmax(q, axis=1).astype(np.int64)
+            masks = np.asarray(masks, dtype=bool)[:n]
+            policy = np.argmax(masks, axis=1).astype(np.int64)  # the first True: lowest id
+        else:
+            policy = np.zeros(n, dtype=np.int64)
+        states, q = self.visited_q()
+        if states.size:
+            if masks is not None:
+                q = np.where(masks[states], q, -np.inf)
+            policy[states] = np.argmax(q, axis=1)
+        return policy

@@ -61,14 +61,16 @@ class TabularSkillLearner:
             max_episodes=settings.episodes,
             log_interval=0,
         )
-        masks = acq.options_wrapper.availability(model.q_table.shape[0])
+        n = model.q_shape[0]
+        masks = acq.options_wrapper.availability(n)
         policy = model.greedy_policy(masks)
         termination = None
-        if settings.option_termination == "learned":
-            q = model.q_table
-            if masks is not None:
-                q = np.where(masks[: q.shape[0]], q, -np.inf)
-            termination = ~(q.max(axis=1) > model.initial_q)  # no subgoal value reached s
+        if settings.option_termination == "learned":  # where no subgoal value reached s
+            states, q = model.visited_q()  # the other rows are initial_q: they stop
+            termination = np.ones(n, dtype=bool)
+            termination[states] = ~(
+                np.where(masks[states], q, -np.inf).max(axis=1) > model.initial_q
+            )
         option = Option(
             policy, task.subgoal, n_actions=task.options.n_actions, termination=termination
         )
