@@ -17,7 +17,7 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import numpy as np
 
-from smile_sb3.spaces import StateIndexer
+from smile_sb3.spaces import PerState, StateIndexer
 
 __all__ = [
     "Option",
@@ -174,9 +174,10 @@ class Option:
         self.n_actions = int(n_actions)
         self.name = name if name is not None else f"to_{int(subgoal)}"
         self.meta: dict[str, Any] = dict(meta or {})
-        self._policy_list: list[int] = pol.tolist()
+        # act() reads through a cache of the states asked (no list of n_states Python ints)
+        self._policy_list: PerState = PerState.lookup(pol, int)
         self.termination: np.ndarray | None = None
-        self._term_list: list[bool] | None = None
+        self._term_list: PerState | None = None
         self.set_termination(termination)
 
     def set_termination(self, termination: np.ndarray | Sequence[bool] | None) -> None:
@@ -198,7 +199,7 @@ class Option:
                 f"termination must have the policy's shape {self.policy.shape}, got {term.shape}"
             )
         self.termination = term
-        self._term_list = term.tolist()
+        self._term_list = PerState.lookup(term, bool)
 
     @property
     def n_states(self) -> int:

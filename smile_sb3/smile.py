@@ -34,8 +34,7 @@ from smile_sb3.model import TransitionModel
 from smile_sb3.options import Option, OptionSet, OptionsFileError, atomic_write_bytes
 from smile_sb3.skills.base import AcquiredSkill, AcquisitionSettings, SkillLearner, SkillTask
 from smile_sb3.skills.tabular import TabularSkillLearner
-from smile_sb3.spaces import StateIndexer
-from smile_sb3.tabular import PerState
+from smile_sb3.spaces import PerState, StateIndexer
 from smile_sb3.wrappers.options_wrapper import OptionsWrapper
 
 __all__ = ["IterationRecord", "SMILe", "SkillLearner", "TabularSkillLearner"]
@@ -542,19 +541,17 @@ class SMILe:
             if 0 <= subgoal < mask.size:
                 mask[subgoal] = False
             return mask
-        c = counts.astype(np.float64).copy()
-        if 0 <= subgoal < c.size:
-            c[subgoal] = 0.0
-        init = np.zeros(c.size, dtype=bool)
+        init = np.zeros(counts.size, dtype=bool)
+        nz = np.flatnonzero(counts > 0)  # the states visited, in id order (the others never join)
+        nz = nz[nz != subgoal]
+        c = counts[nz].astype(np.float64)
         total = c.sum()
         if total <= 0:
             return init
-        nz = np.flatnonzero(c > 0)  # the states visited, in id order (the others never join)
-        order = nz[np.argsort(-c[nz], kind="stable")]
+        order = np.argsort(-c, kind="stable")
         cum = np.cumsum(c[order])
         k = int(np.searchsorted(cum, self.initiation_coverage * total - 1e-9)) + 1
-        init[order[:k]] = True
-        init &= c > 0
+        init[nz[order[:k]]] = True
         return init
 
     # --- the loop ------------------------------------------------------------------------

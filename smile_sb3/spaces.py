@@ -8,13 +8,56 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-__all__ = ["StateIndexer", "shared_indexer"]
+__all__ = ["PerState", "StateIndexer", "shared_indexer"]
 
 _SUPPORTED = (
     "Discrete, MultiDiscrete, Tuple or Dict of Discrete, or an integer-dtype Box. "
     "Discretise other observations first (e.g. with a gymnasium.ObservationWrapper that "
     "bins a continuous Box into a MultiDiscrete)"
 )
+
+
+class PerState(dict):  # type: ignore[type-arg]
+    """Rows of a per-state table made on first use: ``rows[s]`` is ``make(s)``, cached.
+
+    A ``dict`` (C-speed lookups once made), so that a table costs memory and time in the
+    states visited, not in the size of the state space.
+
+    Example:
+        >>> rows = PerState(lambda s: [0.0] * 2)
+        >>> rows[10 ** 9][1], len(rows)
+        (0.0, 1)
+    """
+
+    def __init__(self, make: Any) -> None:
+        super().__init__()
+        self.make = make
+
+    def __missing__(self, s: int) -> Any:
+        row = self.make(s)
+        self[s] = row
+        return row
+
+    @classmethod
+    def lookup(cls, array: np.ndarray, convert: Any) -> PerState:
+        """``rows[s] = convert(array[s])``, cached; picklable (unlike a lambda).
+
+        Example:
+            >>> import pickle, numpy as np
+            >>> rows = pickle.loads(pickle.dumps(PerState.lookup(np.array([3, 4]), int)))
+            >>> rows[1], type(rows[1]).__name__
+            (4, 'int')
+        """
+        return cls(_Lookup(array, convert))
+
+
+class _Lookup:
+    def __init__(self, array: np.ndarray, convert: Any) -> None:
+        self.array = array
+        self.convert = convert
+
+    def __call__(self, s: int) -> Any:
+        return self.convert(self.array[s])
 
 
 class StateIndexer:

@@ -18,7 +18,7 @@ import numpy as np
 from smile_sb3._validation import check_gamma
 from smile_sb3._validation import check_rate as _check_rate
 from smile_sb3.options import atomic_write_bytes, resolve_path
-from smile_sb3.spaces import shared_indexer
+from smile_sb3.spaces import PerState, shared_indexer
 
 if TYPE_CHECKING:  # SB3 (and so torch) is imported only where a logger or callback is used
     from stable_baselines3.common.callbacks import BaseCallback
@@ -57,28 +57,6 @@ class _Uniforms:
     def refill(self) -> None:
         self.buf = self.rng.random(_RAND_BATCH).tolist()
         self.i = 0
-
-
-class PerState(dict):  # type: ignore[type-arg]
-    """Rows of a per-state table made on first use: ``rows[s]`` is ``make(s)``, cached.
-
-    A ``dict`` (C-speed lookups once made), so that a table costs memory and time in the
-    states visited, not in the size of the state space.
-
-    Example:
-        >>> rows = PerState(lambda s: [0.0] * 2)
-        >>> rows[10 ** 9][1], len(rows)
-        (0.0, 1)
-    """
-
-    def __init__(self, make: Any) -> None:
-        super().__init__()
-        self.make = make
-
-    def __missing__(self, s: int) -> Any:
-        row = self.make(s)
-        self[s] = row
-        return row
 
 
 class _OptionTables:
@@ -871,11 +849,12 @@ class OptionQLearning:
         n = self._n_rows
         if masks is None:
             masks = self._mask_table
+        policy = np.zeros(n, dtype=np.int64)
         if masks is not None:
             masks = np.asarray(masks, dtype=bool)[:n]
-            policy = np.argmax(masks, axis=1).astype(np.int64)  # the first True: lowest id
-        else:
-            policy = np.zeros(n, dtype=np.int64)
+            if masks.shape[1]:  # the lowest available id; action 0 where it is available
+                other = np.flatnonzero(~masks[:, 0])
+                policy[other] = np.argmax(masks[other], axis=1)
         states, q = self.visited_q()
         if states.size:
             if masks is not None:
