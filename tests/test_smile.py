@@ -335,3 +335,29 @@ def test_record_names_the_interest_solver(developed: SMILe) -> None:
     rec = IterationRecord(iteration=0)
     agent.motivate(model, rec)
     assert rec.interest_solver == "iterative"
+
+
+def test_records_store_visited_states_only_and_read_old_records(developed: SMILe) -> None:
+    rec = developed.records[0]
+    d = rec.to_dict()
+    assert "interest" not in d and "babbling_counts" not in d  # no per-state lists
+    assert d["n_states"] == 104 and len(d["visited_states"]) == len(d["visited_interest"])
+    assert d["visited_states"] == sorted(d["visited_states"])
+    assert len(d["visited_states"]) == len(d["visited_counts"]) == len(d["visited_local_interest"])
+    # the dense views: 0 / None outside the visited states, the stored values inside
+    dense = rec.interest
+    assert len(dense) == 104
+    assert [dense[s] for s in rec.visited_states] == rec.visited_interest
+    assert all(v is None for s, v in enumerate(dense) if s not in set(rec.visited_states))
+    assert sum(rec.babbling_counts) == sum(rec.visited_counts) > 0
+    # a record of an older version (dense lists of n_states) reads into the same fields
+    old = {k: v for k, v in d.items() if not k.startswith("visited_") and k != "n_states"}
+    old.update(babbling_counts=rec.babbling_counts, local_interest=rec.local_interest,
+               interest=dense)
+    back = IterationRecord.from_dict(old)
+    assert back.visited_states == rec.visited_states and back.n_states == 104
+    assert back.visited_interest == rec.visited_interest
+    assert back.visited_counts == rec.visited_counts
+    assert back.visited_local_interest == rec.visited_local_interest
+    with pytest.raises(ValueError, match="name must be one of"):
+        rec.dense("rho")

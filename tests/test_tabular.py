@@ -199,3 +199,29 @@ def test_bad_arguments() -> None:
         OptionQLearning(gym.make("CartPole-v1"))
     with pytest.raises(ValueError, match="q_table"):
         OptionQLearning(env).q_table = np.zeros((3, 3))
+
+
+def test_q_rows_exist_for_visited_states_only_and_dense_views_agree(tmp_path: Path) -> None:
+    env = gym.wrappers.TimeLimit(ChainEnv(n=40, terminal=39), max_episode_steps=12)
+    model = OptionQLearning(env, seed=3, initial_q=0.5).learn(60)
+    states, rows = model.visited_q()
+    assert 0 < states.size < 40 and states.max() <= 12  # episodes of 12 steps from state 0
+    q = model.q_table
+    assert q.shape == model.q_shape == (40, 2)
+    np.testing.assert_array_equal(q[states], rows)
+    others = np.setdiff1d(np.arange(40), states)
+    assert (q[others] == 0.5).all()  # rows never made are initial_q
+    # the greedy policy (sparse) equals the dense definition, with and without masks
+    masks = np.random.default_rng(0).random((40, 2)) < 0.7
+    masks[:, 1] |= ~masks[:, 0]  # at least one action per state
+    for m in (None, masks):
+        dense = q if m is None else np.where(m, q, -np.inf)
+        np.testing.assert_array_equal(model.greedy_policy(m), np.argmax(dense, axis=1))
+    # assigning a table keeps only the rows that differ from initial_q, and reads back equal
+    q2 = q.copy()
+    q2[30] = [1.0, 2.0]
+    model.q_table = q2
+    np.testing.assert_array_equal(model.q_table, q2)
+    assert 30 in model.visited_q()[0].tolist()
+    model.save(tmp_path / "m")
+    np.testing.assert_array_equal(OptionQLearning.load(tmp_path / "m", env).q_table, q2)
