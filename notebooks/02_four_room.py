@@ -48,6 +48,9 @@ BUDGETS = {
 B = BUDGETS[BUDGET]
 
 # %matplotlib inline
+import json
+from pathlib import Path
+
 import gymnasium as gym
 import matplotlib.pyplot as plt
 import numpy as np
@@ -141,14 +144,15 @@ show(fig)
 # the paper's protocol); `run(cfg)` develops the SMILe and Random option sets, draws the
 # goals, runs every (seed, goal, method) task with a seed derived from
 # `(seed, dev seed, goal, method)` (results do not depend on `jobs`), and writes
-# `results.json`, `table.md` and option files to `cfg.out`. Here the figures are drawn
+# `results.json` (the same bytes for every run and `jobs`), `timing.json` (wall times),
+# `table.md` and option files to `cfg.out`. Here the figures are drawn
 # inline from the returned results instead of PNG files.
 
 # %%
 cfg = FourRoomConfig(**B, seed=SEED, out="runs/four_room", figures=False, progress=False)
 results = run(cfg)
 display(Markdown(format_table(results)))
-t = results["timing"]
+t = json.loads((Path(cfg.out) / "timing.json").read_text())  # wall times
 print(f"{t['wall_s']:.1f} s: development {t['development_s']:.1f} s, "
       f"{t['task_primitive_steps']:,} task primitive steps in {t['tasks_s']:.1f} s")
 

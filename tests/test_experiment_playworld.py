@@ -181,7 +181,7 @@ def test_task_learner_flags_reach_stage_two_only(
     tiny_runs: tuple[Path, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     import smile_sb3.experiments.playworld as pw
-    import smile_sb3.smile as sm
+    import smile_sb3.skills.tabular as sm
     from smile_sb3 import OptionQLearning
 
     made: dict[str, list[tuple]] = {"stage_two": [], "development": []}
