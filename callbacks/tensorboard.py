@@ -138,15 +138,16 @@ class TensorBoardDevelopmentCallback(DevelopmentCallback):
         scalars.update({f"events/{name}": v for name, v in record.events.items()})
         for tag, value in scalars.items():
             w.add_scalar(tag, float(value), k)
-        interest = np.array([np.nan if v is None else v for v in record.interest], dtype=float)
-        local = np.asarray(record.local_interest, dtype=float)
+        # histograms over the visited states (the record stores those only)
+        interest = np.asarray(record.visited_interest, dtype=float)
+        local = np.asarray(record.visited_local_interest, dtype=float)
         if np.isfinite(interest).any():
             w.add_histogram("interest/global", interest[np.isfinite(interest)], k)
         if local.size:
             w.add_histogram("interest/local", local, k)
-        if record.babbling_counts:
-            w.add_histogram("babbling/visits", np.asarray(record.babbling_counts, float), k)
-        if self._layout is not None and record.interest:
+        if record.visited_counts:
+            w.add_histogram("babbling/visits", np.asarray(record.visited_counts, float), k)
+        if self._layout is not None and record.visited_interest:
             from smile_sb3.plotting import grid_values
 
             cells = self._layout[1]
@@ -156,7 +157,7 @@ class TensorBoardDevelopmentCallback(DevelopmentCallback):
             img = interest_image(grid, cell, self.cell_px)
             w.add_image("interest/map", img, k, dataformats="HWC")
             if local.size:
-                grid_l = grid_values(self._layout, local.tolist())
+                grid_l = grid_values(self._layout, record.local_interest)
                 w.add_image(
                     "interest/local_map",
                     interest_image(grid_l, cell, self.cell_px),
