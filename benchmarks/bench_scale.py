@@ -4,7 +4,8 @@
    20 acquisition episodes of at most 300 steps, start in the centre) on an open ``N x N`` grid
    (``Discrete(N*N)`` observations, 4 actions), for growing ``N``: states, states visited,
    primitive steps, develop time, the raw env loop (the same number of random primitive steps on
-   the same env, same process) beside it and their ratio, and the peak RSS of the process. The
+   the same env, same process) beside it and their ratio (times: best of 3), and the peak RSS of
+   the process. The
    last line is the exponent ``b`` of ``time ~ states**b`` (least squares in log-log).
 2. **Interest-solve table.** ``global_interest`` (Eq. 1 + Eq. 2) on the random-walk matrix of an
    open grid, per size and solver (``direct`` sparse LU, ``iterative`` Krylov + Eq. 2 sweeps):
@@ -94,43 +95,49 @@ def _open_grid_env(side: int, max_steps: int) -> Any:
     return gym.wrappers.TimeLimit(OpenGrid(), max_episode_steps=max_steps)
 
 
-def child_scale(side: int) -> dict[str, Any]:
+def child_scale(side: int, repeats: int = 3) -> dict[str, Any]:
     import time
 
     import numpy as np
 
     from smile_sb3 import SMILe
 
-    env = _open_grid_env(side, 300)
-    agent = SMILe(
-        env,
-        seed=0,
-        babbling_episodes=5,
-        babbling_episode_steps=300,
-        acquisition_episodes=20,
-        acquisition_episode_steps=300,
-        min_prominence=0.0,
-    )
-    t = time.perf_counter()
-    agent.develop(n_skills=1)
-    dev_s = time.perf_counter() - t
+    dev_times = []
+    for _ in range(repeats):  # best of `repeats` (the same seed: the same run each time)
+        env = _open_grid_env(side, 300)
+        agent = SMILe(
+            env,
+            seed=0,
+            babbling_episodes=5,
+            babbling_episode_steps=300,
+            acquisition_episodes=20,
+            acquisition_episode_steps=300,
+            min_prominence=0.0,
+        )
+        t = time.perf_counter()
+        agent.develop(n_skills=1)
+        dev_times.append(time.perf_counter() - t)
+    dev_s = min(dev_times)
     peak = _peak_mib()
     rec = agent.records[0]
     steps = int(rec.steps["babbling_primitive"] + rec.steps["acquisition_primitive"])
     visited = len(rec.visited_states) if hasattr(rec, "visited_states") else None
     if visited is None:
         visited = int(np.count_nonzero(np.asarray(rec.babbling_counts)))
-    raw = _open_grid_env(side, 300)
-    raw.reset(seed=0)
-    raw.action_space.seed(0)
-    sample = raw.action_space.sample
-    step = raw.step
-    t = time.perf_counter()
-    for _ in range(steps):
-        _, _, term, trunc, _ = step(sample())
-        if term or trunc:
-            raw.reset()
-    raw_s = time.perf_counter() - t
+    raw_times = []
+    for _ in range(repeats):
+        raw = _open_grid_env(side, 300)
+        raw.reset(seed=0)
+        raw.action_space.seed(0)
+        sample = raw.action_space.sample
+        step = raw.step
+        t = time.perf_counter()
+        for _ in range(steps):
+            _, _, term, trunc, _ = step(sample())
+            if term or trunc:
+                raw.reset()
+        raw_times.append(time.perf_counter() - t)
+    raw_s = min(raw_times)
     return {
         "states": side * side,
         "visited": visited,

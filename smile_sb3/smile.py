@@ -413,7 +413,7 @@ class SMILe:
         )
         rng = np.random.default_rng(seed)
         model = TransitionModel(None if self.indexer.growing else self._n_states())
-        masks = wrapper.mask_table()
+        masks = wrapper.mask_table(copy=False)
         avail = None if masks is None else PerState(lambda s: np.flatnonzero(masks[s]).tolist())
         index = self.indexer.index
         events: dict[str, int] = {}

@@ -328,7 +328,12 @@ class OptionQLearning:
             table_fn = self.env.get_wrapper_attr("mask_table")
         except AttributeError:
             table_fn = None
-        table = table_fn() if callable(table_fn) else None
+        table = None
+        if callable(table_fn):
+            try:
+                table = table_fn(copy=False)  # the OptionsWrapper's read-only table
+            except TypeError:  # another env's mask_table() without the argument
+                table = table_fn()
         if table is not None:
             self._mask_table = table
             self._avail = PerState(lambda s: np.flatnonzero(table[s]).tolist())

@@ -301,12 +301,15 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
             return self._mask_table[self.state]  # a read-only view
         return self.action_masks()
 
-    def mask_table(self) -> np.ndarray | None:
+    def mask_table(self, copy: bool = True) -> np.ndarray | None:
         """Availability of every action in every state, shape ``(n_states, n_actions)``.
 
         ``None`` for a growing (integer-Box) state table; use :meth:`action_masks` then.
+        ``copy=False`` returns the wrapper's own read-only table (no ``O(n_states)`` copy).
         """
-        return None if self._mask_table is None else self._mask_table.copy()
+        if self._mask_table is None:
+            return None
+        return self._mask_table.copy() if copy else self._mask_table
 
     def set_interrupt_states(self, states: Iterable[int] | None) -> None:
         """Interrupt any running option on arrival in one of ``states`` (e.g. a subgoal)."""
