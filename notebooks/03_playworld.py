@@ -119,7 +119,9 @@ print(f"most interesting state: {subgoal} = "
 #
 # `PlayworldConfig` holds every choice (defaults: the paper's, plus documented choices of
 # ours, e.g. `option_rule="learned"`: an option starts and runs only where its acquisition
-# learned a value). `run_seed((cfg, i))` does one full run and returns a JSON-able dict;
+# learned a value, and stage two's learners with `OptionQLearning`'s defaults;
+# `paper_literal=True` gives the paper's). `run_seed((cfg, i))` does one full run and returns a
+# JSON-able dict;
 # `run(cfg)` runs `cfg.seeds` of them (in parallel with `jobs`), writes `results.json`,
 # `summary.md` and the figures (also `smile-sb3 reproduce playworld`). Here we call
 # `run_seed` and draw the figures inline.

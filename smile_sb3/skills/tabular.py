@@ -51,7 +51,8 @@ class TabularSkillLearner:
             exploration_rate=settings.exploration_rate,
             gamma=settings.gamma,
             seed=seed,
-            interrupt=False,  # skill acquisition is the paper's SMDP Q-learning
+            # skill acquisition keeps the paper's learner (and the development random streams)
+            interrupt=False,
             intra_option=False,
             tie_break="random",
         )
