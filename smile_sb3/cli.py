@@ -118,12 +118,12 @@ def _run_develop(args: argparse.Namespace) -> int:
     print(f"{len(options)} skills, subgoals {options.subgoals}")
     print(f"wrote {path} and {out / 'records.json'}")
     if grid_layout(env) is not None and agent.records:
-        last = next((r for r in reversed(agent.records) if r.interest), None)
+        last = next((r for r in reversed(agent.records) if r.visited_interest), None)
         first = agent.records[0]
         png = out / "interest_map.png"
         plot_interest_map(
             env,
-            first.interest if first.interest else last.interest,  # type: ignore[union-attr]
+            first.interest if first.visited_interest else last.interest,  # type: ignore[union-attr]
             options.subgoals,
             png,
             title=f"{args.env}: interest (iteration 1) and subgoals",
@@ -171,6 +171,22 @@ def _register(module: str, sub: Any) -> None:
     mod.add_cli(sub)
 
 
+def _output_lock(args: argparse.Namespace) -> Any:
+    """The lock a command holds for its whole run: ``develop --out`` and ``reproduce ... --out``
+    lock their folder, ``train --save`` its model file (see :mod:`smile_sb3._lock`)."""
+    import contextlib
+
+    from smile_sb3._lock import lock_output
+
+    if args.command in ("develop", "reproduce") and getattr(args, "out", None):
+        return lock_output(args.out)
+    if args.command == "train" and getattr(args, "save", None):
+        from smile_sb3.train import _zip_name
+
+        return lock_output(_zip_name(args.save), file=True, what="model file")
+    return contextlib.nullcontext()
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``smile-sb3`` command; returns the exit status.
 
@@ -180,11 +196,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     parser = build_parser()
     args = parser.parse_args(argv)
+    from smile_sb3._lock import OutputLockedError
     from smile_sb3.options import OptionsFileError
 
     try:
-        return int(args.func(args) or 0)
-    except (CLIError, ValueError, TypeError, FileNotFoundError, OptionsFileError) as exc:
+        with _output_lock(args):
+            return int(args.func(args) or 0)
+    except (
+        CLIError,
+        ValueError,
+        TypeError,
+        FileNotFoundError,
+        OptionsFileError,
+        OutputLockedError,
+    ) as exc:
         print(f"smile-sb3: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

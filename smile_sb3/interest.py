@@ -17,6 +17,7 @@ import scipy.sparse.linalg as spla
 from smile_sb3._validation import check_gamma
 
 __all__ = [
+    "DIRECT_MAX_STATES",
     "LOCAL_INTEREST",
     "SubgoalChoice",
     "choose_subgoal",
@@ -25,6 +26,7 @@ __all__ = [
     "get_local_interest",
     "global_interest",
     "register_local_interest",
+    "select_solver",
     "smile_local_interest",
 ]
 
@@ -199,35 +201,77 @@ def get_local_interest(name: str | LocalInterest) -> LocalInterest:
         ) from None
 
 
+DIRECT_MAX_STATES = 5_000
+"""Largest ``n_states`` that ``method="auto"`` solves directly (sparse LU / dense solve).
+
+Chosen by measurement (``benchmarks/bench_scale.py``, interest-solve table, open-grid random
+walks): both solvers take a few milliseconds up to about 2,000 states, the iterative one is 2x
+faster at 2,000 and 5x at 5,000 states but the direct solve still takes under 0.1 s there and
+needs no tolerance (the paper's worlds, Playworld's 2,640 states included, keep their exact
+answers); beyond, LU time and fill-in memory grow super-linearly (18.8 s and 1.8 GB at 1e6
+states against about 1 s for the iterative solve)."""
+
+Solver = Literal["direct", "iterative"]
+
+
+def select_solver(P: Matrix, method: str = "auto") -> Solver:
+    """The solver :func:`global_interest` uses for ``P`` with ``method``.
+
+    ``"auto"`` is ``"direct"`` up to :data:`DIRECT_MAX_STATES` states, ``"iterative"`` above.
+
+    Example:
+        >>> import scipy.sparse as sp
+        >>> select_solver(sp.identity(10)), select_solver(sp.identity(10**6))
+        ('direct', 'iterative')
+        >>> select_solver(sp.identity(10), "iterative")
+        'iterative'
+    """
+    if method == "auto":
+        return "direct" if int(P.shape[0]) <= DIRECT_MAX_STATES else "iterative"
+    if method in ("direct", "iterative"):
+        return method  # type: ignore[return-value]
+    raise ValueError(f"method must be 'auto', 'direct' or 'iterative', got {method!r}")
+
+
 def global_interest(
     P: Matrix,
     rho: np.ndarray | Sequence[float],
     gamma: float = 0.9,
-    method: Literal["direct", "iterative"] = "direct",
+    method: Literal["auto", "direct", "iterative"] = "auto",
     tol: float = 1e-12,
     max_iter: int = 100_000,
 ) -> np.ndarray:
     """Global interest, Eq. 2: the solution of ``I = rho + gamma P I``.
 
-    ``"direct"`` solves ``(Id - gamma P) I = rho`` (sparse LU for sparse ``P``); ``"iterative"``
-    is iterative policy evaluation with Eq. 2 as the update rule, stopped when the update is
-    below ``tol * (1 - gamma)`` (so the error is below ``tol``).
+    ``"direct"`` solves ``(Id - gamma P) I = rho`` (sparse LU for sparse ``P``). ``"iterative"``
+    starts from a BiCGSTAB solve of the same system and finishes with iterative policy
+    evaluation, Eq. 2 as the update rule, stopped when the update is below
+    ``tol * (1 - gamma)`` (or when it is at rounding level); as ``P`` is (sub-)stochastic this
+    bounds the error of ``I`` by ``tol`` in max-norm whatever the Krylov step returned.
+    ``"auto"`` (default) picks by size (:func:`select_solver`): direct up to
+    :data:`DIRECT_MAX_STATES` states, iterative above (a 1e6-state random walk in about a
+    second, without LU fill-in).
 
     Args:
         P: transition matrix of shape ``(n_states, n_states)``.
         rho: local interest of shape ``(n_states,)``.
         gamma: discount in ``[0, 1)``.
-        method: ``"direct"`` or ``"iterative"``.
-        tol: accuracy of the iterative method.
-        max_iter: iteration cap of the iterative method.
+        method: ``"auto"``, ``"direct"`` or ``"iterative"``.
+        tol: max-norm accuracy of the iterative method.
+        max_iter: iteration cap of each stage of the iterative method.
 
     Returns:
         ``I`` of shape ``(n_states,)``.
+
+    Raises:
+        RuntimeError: the iterative method did not reach ``tol`` in ``max_iter`` iterations.
 
     Example:
         >>> import numpy as np
         >>> P = np.array([[0.0, 1.0], [1.0, 0.0]])
         >>> global_interest(P, [1.0, 0.0], gamma=0.5).round(4).tolist()
+        [1.3333, 0.6667]
+        >>> global_interest(P, [1.0, 0.0], gamma=0.5, method="iterative").round(4).tolist()
         [1.3333, 0.6667]
     """
     gamma = check_gamma(gamma)
@@ -236,22 +280,108 @@ def global_interest(
     n = P.shape[0]
     if r.shape != (n,):
         raise ValueError(f"rho must have shape ({n},) to match P, got {np.shape(rho)}")
-    if method == "direct":
+    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.floating)) or not tol > 0:
+        raise ValueError(f"tol must be a positive number, got {tol!r}")
+    solver = select_solver(P, method)
+    if solver == "direct":
         if sp.issparse(P):
             A = (sp.identity(n, format="csc") - gamma * sp.csc_matrix(P)).tocsc()
             return np.asarray(spla.spsolve(A, r), dtype=np.float64).reshape(n)
         return np.linalg.solve(np.eye(n) - gamma * np.asarray(P, dtype=np.float64), r)
-    if method == "iterative":
-        G = gamma * (sp.csr_matrix(P) if sp.issparse(P) else np.asarray(P, dtype=np.float64))
-        x = r.copy()
-        stop = tol * (1.0 - gamma) if gamma > 0 else np.inf
-        for _ in range(int(max_iter)):
-            nxt = r + G @ x
-            if np.max(np.abs(nxt - x), initial=0.0) <= stop:
-                return np.asarray(nxt)
-            x = nxt
-        raise RuntimeError(f"global_interest did not converge in max_iter={max_iter} iterations")
-    raise ValueError(f"method must be 'direct' or 'iterative', got {method!r}")
+    return _iterative_interest(P, r, gamma, float(tol), int(max_iter))
+
+
+def _iterative_interest(
+    P: Matrix, r: np.ndarray, gamma: float, tol: float, max_iter: int
+) -> np.ndarray:
+    """BiCGSTAB on ``(Id - gamma P) I = rho``, then Eq. 2 sweeps to a change < ``tol (1-gamma)``."""
+    M = sp.csr_matrix(P) if sp.issparse(P) else np.asarray(P, dtype=np.float64)  # no copy
+    n = r.size
+    stop = tol * (1.0 - gamma)
+    x = r.copy()
+    if gamma > 0 and n > 1:
+        y = _bicgstab(M, gamma, r, x, 0.1 * stop, min(max_iter, 1000))
+        if y is not None:
+            x = y
+    for _ in range(max_iter):
+        nxt = M @ x
+        nxt *= gamma
+        nxt += r
+        x -= nxt
+        gap = _max_abs(x, x)
+        x = nxt
+        # a change at rounding level ends it too (tol * (1 - gamma) may lie below it)
+        if gap <= stop or gap <= 8 * _EPS * float(np.max(np.abs(x), initial=0.0)):
+            return np.asarray(x, dtype=np.float64).reshape(n)
+    raise RuntimeError(f"global_interest did not converge in max_iter={max_iter} iterations")
+
+
+_EPS = float(np.finfo(np.float64).eps)
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> float:
+    # not BLAS: a threaded ddot is slow on a busy machine and its sum order depends on threads
+    return float(np.einsum("i,i->", a, b))
+
+
+def _max_abs(a: np.ndarray, scratch: np.ndarray) -> float:
+    np.abs(a, out=scratch)
+    return float(scratch.max(initial=0.0))
+
+
+def _bicgstab(
+    M: Matrix, gamma: float, b: np.ndarray, x0: np.ndarray, atol: float, maxiter: int
+) -> np.ndarray | None:
+    """BiCGSTAB (van der Vorst 1992) for ``(Id - gamma M) x = b``, to max-norm residual ``atol``.
+
+    In-place vector updates with one scratch vector (memory: 7 vectors and no copy of ``M``).
+    Returns ``None`` on a breakdown or a non-finite iterate (the caller falls back to sweeps).
+    """
+
+    def apply(v: np.ndarray) -> np.ndarray:  # (Id - gamma M) v, in a new vector
+        w = np.asarray(M @ v, dtype=np.float64)
+        w *= -gamma
+        w += v
+        return w
+
+    x = x0.copy()
+    r = b - apply(x)
+    r_hat = r.copy()
+    p = np.zeros_like(r)
+    v = np.zeros_like(r)
+    tmp = np.empty_like(r)
+    rho_old = alpha = omega = 1.0
+    for _ in range(maxiter):
+        if _max_abs(r, tmp) <= atol:
+            break
+        rho = _dot(r_hat, r)
+        if rho == 0.0 or omega == 0.0:
+            break
+        beta = (rho / rho_old) * (alpha / omega)
+        np.multiply(v, omega, out=tmp)
+        p -= tmp
+        p *= beta
+        p += r
+        v = apply(p)
+        denom = _dot(r_hat, v)
+        if denom == 0.0:
+            break
+        alpha = rho / denom
+        np.multiply(v, alpha, out=tmp)
+        r -= tmp  # r is now s
+        np.multiply(p, alpha, out=tmp)
+        x += tmp
+        if _max_abs(r, tmp) <= atol:
+            break
+        t = apply(r)
+        tt = _dot(t, t)
+        omega = _dot(t, r) / tt if tt > 0 else 0.0
+        np.multiply(r, omega, out=tmp)
+        x += tmp
+        t *= omega
+        r -= t
+        rho_old = rho
+    return x if bool(np.all(np.isfinite(x))) else None
 
 
 @dataclass(frozen=True)
