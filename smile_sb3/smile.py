@@ -25,12 +25,12 @@ from smile_sb3.callbacks.development import (
     DevelopmentProgressBar,
 )
 from smile_sb3.discovery import DiscoveryContext, get_subgoal_rule
-from smile_sb3.interest import get_local_interest
+from smile_sb3.interest import get_local_interest, select_solver
 from smile_sb3.model import TransitionModel
 from smile_sb3.options import Option, OptionSet, OptionsFileError, atomic_write_bytes
 from smile_sb3.skills.base import AcquiredSkill, AcquisitionSettings, SkillLearner, SkillTask
 from smile_sb3.skills.tabular import TabularSkillLearner
-from smile_sb3.spaces import StateIndexer
+from smile_sb3.spaces import PerState, StateIndexer
 from smile_sb3.wrappers.options_wrapper import OptionsWrapper
 
 __all__ = ["IterationRecord", "SMILe", "SkillLearner", "TabularSkillLearner"]
@@ -56,18 +56,26 @@ class IterationRecord:
     """Babbling phases run in this iteration (1 + the repeated ones)."""
     repeated_babbling: int = 0
     """How many times the motivating phase found nothing interesting and babbling was redone."""
-    babbling_counts: list[int] = field(default_factory=list)
-    """Decisions taken from each state in the last babbling phase, shape ``(n_states,)``."""
-    local_interest: list[float] = field(default_factory=list)
-    """``rho`` of the last motivating phase (0 outside the modelled states)."""
-    interest: list[float] = field(default_factory=list)
-    """``I`` of the last motivating phase (``nan`` outside the candidate states)."""
+    n_states: int = 0
+    """Number of states of the state space (the length of the dense views below)."""
+    visited_states: list[int] = field(default_factory=list)
+    """The states of the last babbling phase's model (left or entered), sorted: only these
+    are stored, so that a record's size grows with what the agent visited."""
+    visited_counts: list[int] = field(default_factory=list)
+    """Decisions taken from each of ``visited_states`` in the last babbling phase."""
+    visited_local_interest: list[float] = field(default_factory=list)
+    """``rho`` of the last motivating phase at each of ``visited_states``."""
+    visited_interest: list[float] = field(default_factory=list)
+    """``I`` of the last motivating phase at each of ``visited_states``."""
     subgoal: int | None = None
     """The chosen subgoal, or ``None`` if nothing interesting was found."""
     prominence: float = 0.0
     """Prominence of the interest maximum (see :func:`smile_sb3.interest.choose_subgoal`)."""
     argmax_state: int | None = None
     """``argmax I`` over all modelled states, known subgoals included (shows boredom)."""
+    interest_solver: str = ""
+    """Solver of Eq. 2 in the last motivating phase: ``"direct"`` or ``"iterative"`` (chosen by
+    the number of states, see :func:`smile_sb3.interest.select_solver`)."""
     events: dict[str, int] = field(default_factory=dict)
     """Counts of ``info["events"]`` names seen in the last babbling phase (if the env has any)."""
     steps: dict[str, int] = field(default_factory=dict)
@@ -78,15 +86,85 @@ class IterationRecord:
     """Wall time per phase (not part of determinism checks)."""
     subgoal_rule: str = "smile"
     """The subgoal rule that chose ``subgoal`` (see :mod:`smile_sb3.discovery`)."""
-    rule_scores: list[float | None] | None = None
-    """The rule's score per state for rules other than ``"smile"`` (``None`` where it gives
-    none); the SMILe rule's scores are ``interest``."""
+    visited_rule_scores: list[float | None] = field(default_factory=list)
+    """For a rule other than ``"smile"``: its score at each of ``visited_states`` (``None``
+    where it gives none); the SMILe rule's scores are ``visited_interest``."""
+
+    # --- dense views over all n_states states (built on access; large for large spaces) ---
+    def dense(self, name: str) -> np.ndarray:
+        """``"babbling_counts"``, ``"local_interest"``, ``"interest"`` or ``"rule_scores"`` over
+        all states.
+
+        Counts and ``rho`` are 0 outside ``visited_states``, ``I`` and scores are ``nan`` there.
+
+        Example:
+            >>> rec = IterationRecord(0, n_states=4, visited_states=[1, 3],
+            ...                       visited_interest=[0.5, 2.0])
+            >>> rec.dense("interest").tolist()
+            [nan, 0.5, nan, 2.0]
+            >>> rec.interest
+            [None, 0.5, None, 2.0]
+        """
+        sparse = {
+            "babbling_counts": (self.visited_counts, 0, np.int64),
+            "local_interest": (self.visited_local_interest, 0.0, np.float64),
+            "interest": (self.visited_interest, np.nan, np.float64),
+            "rule_scores": (
+                [np.nan if v is None else v for v in self.visited_rule_scores],
+                np.nan,
+                np.float64,
+            ),
+        }
+        if name not in sparse:
+            raise ValueError(f"name must be one of {sorted(sparse)}, got {name!r}")
+        values, fill, dtype = sparse[name]
+        n = max(self.n_states, max(self.visited_states, default=-1) + 1)
+        out = np.full(n, fill, dtype=dtype)
+        if values:
+            out[np.asarray(self.visited_states, dtype=np.int64)] = values
+        return out
+
+    @property
+    def babbling_counts(self) -> list[int]:
+        """Decisions taken from each state in the last babbling phase, length ``n_states``."""
+        return self.dense("babbling_counts").tolist()  # type: ignore[no-any-return]
+
+    @property
+    def local_interest(self) -> list[float]:
+        """``rho`` of the last motivating phase, length ``n_states`` (0 outside the visited)."""
+        return self.dense("local_interest").tolist()  # type: ignore[no-any-return]
+
+    @property
+    def interest(self) -> list[float | None]:
+        """``I`` of the last motivating phase, length ``n_states`` (``None`` where unvisited)."""
+        if not self.visited_interest:
+            return []
+        return [None if np.isnan(v) else v for v in self.dense("interest").tolist()]
 
     def to_dict(self) -> dict[str, Any]:
         return dataclasses.asdict(self)
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> IterationRecord:
+        """The record of :meth:`to_dict`; also reads the dense lists of older versions."""
+        d = dict(d)
+        old = {k: d.pop(k) for k in ("babbling_counts", "local_interest", "interest") if k in d}
+        if old and "visited_states" not in d:
+            counts, rho, I_ = (
+                old.get(k) or [] for k in ("babbling_counts", "local_interest", "interest")
+            )
+            n = max(len(counts), len(rho), len(I_))
+            if I_:
+                states = [s for s, v in enumerate(I_) if v is not None]
+            else:
+                states = [s for s, c in enumerate(counts) if c]
+            d.update(
+                n_states=n,
+                visited_states=states,
+                visited_counts=[int(counts[s]) for s in states] if counts else [],
+                visited_local_interest=[float(rho[s]) for s in states] if rho else [],
+                visited_interest=[float(I_[s]) for s in states] if I_ else [],
+            )
         return cls(**d)
 
 
@@ -349,8 +427,8 @@ class SMILe:
         )
         rng = np.random.default_rng(seed)
         model = TransitionModel(None if self.indexer.growing else self._n_states())
-        masks = wrapper.mask_table()
-        avail = None if masks is None else [np.flatnonzero(r).tolist() for r in masks]
+        masks = wrapper.mask_table(copy=False)
+        avail = None if masks is None else PerState(lambda s: np.flatnonzero(masks[s]).tolist())
         index = self.indexer.index
         events: dict[str, int] = {}
         prims = decisions = 0
@@ -377,11 +455,10 @@ class SMILe:
                     break
             obs, _ = wrapper.reset()
         if record is not None:
-            n = max(self._n_states(), model.n_states)
-            counts = np.zeros(n, dtype=np.int64)
-            oc = model.out_counts()
-            counts[: oc.size] = oc
-            record.babbling_counts = counts.tolist()
+            states = model.states()
+            record.n_states = max(self._n_states(), model.n_states)
+            record.visited_states = states.tolist()
+            record.visited_counts = model.out_counts(states).astype(np.int64).tolist()
             record.events = dict(sorted(events.items()))
             record.steps["babbling_primitive"] = record.steps.get("babbling_primitive", 0) + prims
             record.steps["babbling_decisions"] = (
@@ -395,60 +472,78 @@ class SMILe:
     def motivate(self, model: TransitionModel, record: IterationRecord | None = None) -> int | None:
         """The motivating phase: the subgoal rule on the babbling model; a subgoal or ``None``.
 
-        With the default ``subgoal_rule="smile"``: ``rho`` (local measure), ``I`` (Eq. 2),
-        ``argmax I`` over the candidates or ``None`` when ``I`` is flat.
+        Everything is computed on the states seen (left or entered), never on all states. With
+        the default ``subgoal_rule="smile"``: ``rho`` (local measure), ``I`` (Eq. 2), ``argmax I``
+        over the candidates, or ``None`` when ``I`` is flat.
         """
-        P = model.matrix()
-        n = P.shape[0]
-        out = model.out_counts()
+        idx = model.states()
+        Psub = model.matrix(idx)
+        out_sub = model.out_counts(idx)
         context: dict[str, Any] = {}
         if self.local_interest not in ("smile", "entropy"):  # controllability and custom ones
-            context["action_matrices"] = model.action_matrices(self.options.n_actions)
+            context["action_matrices"] = model.action_matrices(self.options.n_actions, idx)
         rule_name = self.subgoal_rule if isinstance(self.subgoal_rule, str) else _CUSTOM
         primitive_P = None
-        if rule_name == "eigenoptions" or rule_name == _CUSTOM:
-            mats = model.action_matrices(self.options.n_actions)[: self.options.n_primitive]
+        if rule_name in ("eigenoptions", _CUSTOM) and idx.size:
+            mats = model.action_matrices(self.options.n_actions, idx)[: self.options.n_primitive]
             primitive_P = mats[0]
             for Pa in mats[1:]:
                 primitive_P = primitive_P + Pa
+        pos = {int(s): i for i, s in enumerate(idx)}
+        known = [pos[s] for s in self.options.subgoals if s in pos]
         it = len(self.options) if record is None else record.iteration
         attempt = 0 if record is None else record.repeated_babbling
+        solver = select_solver(Psub)
         ctx = DiscoveryContext(
-            P=P,
-            counts=out,
-            candidates=out >= self.min_visits,
-            known_subgoals=tuple(self.options.subgoals) if self.exclude_known_subgoals else (),
+            P=Psub,
+            counts=out_sub,
+            candidates=out_sub >= self.min_visits,
+            states=idx,
+            known_subgoals=tuple(known) if self.exclude_known_subgoals else (),
             gamma=self.interest_gamma,
             min_prominence=self.min_prominence,
             local_interest=self.local_interest,
             interest_context=context,
+            solver=solver,
             primitive_P=primitive_P,
             rng=np.random.default_rng(self._seed(it, "motivating", attempt)),
             env=self.env,
         )
         result = get_subgoal_rule(self.subgoal_rule)(ctx)
-        subgoal = result.subgoal
-        if subgoal is not None and not (0 <= int(subgoal) < n):
+        local = result.subgoal
+        if local is not None and not (0 <= int(local) < idx.size):
             raise ValueError(
-                f"subgoal_rule {rule_name!r} returned subgoal {subgoal!r}, not a state id in "
-                f"[0, {n})"
+                f"subgoal_rule {rule_name!r} returned subgoal {local!r}, not a position in "
+                f"ctx.states (0 <= position < {idx.size})"
             )
+        subgoal = None if local is None else int(idx[int(local)])
         if record is not None:
             record.subgoal_rule = rule_name
+            record.n_states = max(record.n_states, self._n_states(), model.n_states)
+            record.visited_states = idx.tolist()
+            record.visited_counts = out_sub.astype(np.int64).tolist()
             scores = None if result.scores is None else np.asarray(result.scores, float)
             if rule_name == "smile":
                 assert scores is not None and result.local_interest is not None
-                record.local_interest = np.asarray(result.local_interest).tolist()
-                record.interest = [None if np.isnan(v) else float(v) for v in scores]  # type: ignore[misc]
-            elif scores is not None:
-                record.rule_scores = [None if np.isnan(v) else float(v) for v in scores]
-            record.prominence = result.choice.prominence
-            record.subgoal = None if subgoal is None else int(subgoal)
-            if scores is not None and np.isfinite(scores).any():
-                record.argmax_state = int(np.nanargmax(np.where(np.isnan(scores), -np.inf, scores)))
+                record.visited_local_interest = np.asarray(result.local_interest).tolist()
+                record.visited_interest = scores.tolist()
+                record.interest_solver = solver
             else:
-                record.argmax_state = record.subgoal
-        return None if subgoal is None else int(subgoal)
+                record.visited_local_interest = []
+                record.visited_interest = []
+                record.interest_solver = ""
+                record.visited_rule_scores = (
+                    [] if scores is None else [None if np.isnan(v) else float(v) for v in scores]
+                )
+            record.prominence = result.choice.prominence
+            record.subgoal = subgoal
+            if scores is not None and np.isfinite(scores).any():
+                record.argmax_state = int(
+                    idx[int(np.argmax(np.where(np.isnan(scores), -np.inf, scores)))]
+                )
+            else:
+                record.argmax_state = subgoal
+        return subgoal
 
     def acquire(self, subgoal: int, seed: int, record: IterationRecord | None = None) -> Option:
         """Skill acquisition: learn an option over ``O^{k-1}`` that reaches ``subgoal``.
@@ -504,18 +599,17 @@ class SMILe:
             if 0 <= subgoal < mask.size:
                 mask[subgoal] = False
             return mask
-        c = counts.astype(np.float64).copy()
-        if 0 <= subgoal < c.size:
-            c[subgoal] = 0.0
-        init = np.zeros(c.size, dtype=bool)
+        init = np.zeros(counts.size, dtype=bool)
+        nz = np.flatnonzero(counts > 0)  # the states visited, in id order (the others never join)
+        nz = nz[nz != subgoal]
+        c = counts[nz].astype(np.float64)
         total = c.sum()
         if total <= 0:
             return init
         order = np.argsort(-c, kind="stable")
         cum = np.cumsum(c[order])
         k = int(np.searchsorted(cum, self.initiation_coverage * total - 1e-9)) + 1
-        init[order[:k]] = True
-        init &= c > 0
+        init[nz[order[:k]]] = True
         return init
 
     # --- the loop ------------------------------------------------------------------------

@@ -10,24 +10,20 @@ import warnings
 import zipfile
 from collections import deque
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
-from stable_baselines3.common.callbacks import (
-    BaseCallback,
-    CallbackList,
-    ConvertCallback,
-    ProgressBarCallback,
-)
-from stable_baselines3.common.logger import Logger
-from stable_baselines3.common.utils import configure_logger
-from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv
 
 from smile_sb3._validation import check_gamma
 from smile_sb3._validation import check_rate as _check_rate
 from smile_sb3.options import atomic_write_bytes, resolve_path
-from smile_sb3.spaces import shared_indexer
+from smile_sb3.spaces import PerState, shared_indexer
+
+if TYPE_CHECKING:  # SB3 (and so torch) is imported only where a logger or callback is used
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.logger import Logger
+    from stable_baselines3.common.vec_env import VecEnv
 
 __all__ = ["DEFAULT_MECHANISMS", "PAPER_LITERAL", "TIE_BREAKS", "OptionQLearning"]
 
@@ -89,12 +85,12 @@ class _OptionTables:
         self._match: dict[int, list[list[int]]] = {}
         self._stops: dict[int, list[bool]] = {}
         self._init: dict[int, list[bool]] = {}
-        #: for a fixed state space, the tables as lists (the fast path)
-        self.match_list: list[list[list[int]]] | None = None
-        self.stops_list: list[list[bool]] | None = None
+        #: for a fixed state space, the tables indexed by state (the fast path; made lazily)
+        self.match_list: PerState | None = None
+        self.stops_list: PerState | None = None
         if n_states is not None:
-            self.match_list = [self.match(s) for s in range(n_states)]
-            self.stops_list = [self.stops(s) for s in range(n_states)]
+            self.match_list = PerState(self.match)
+            self.stops_list = PerState(self.stops)
 
     def resolve(self, j: int, s: int) -> int:
         """The primitive option ``j``'s policy takes in ``s``, or ``-1`` if a call cannot start."""
@@ -255,9 +251,10 @@ class OptionQLearning:
                 "sums the rewards inside options and gives info['option_discount']: use the same"
             )
         self.n_actions = int(env.action_space.n)
-        self._q: list[list[float]] = [
-            [self.initial_q] * self.n_actions for _ in range(self.indexer.n_states)
-        ]
+        row0 = [self.initial_q] * self.n_actions
+        # Q rows are made on first use: memory and time in the states visited
+        self._q: PerState = PerState(lambda s: row0.copy())
+        self._n_rows = 0 if self.indexer.growing else self.indexer.n_states
         self.rng = np.random.default_rng(seed)
         self._u = _Uniforms(self.rng)
         self.num_timesteps = 0
@@ -272,8 +269,9 @@ class OptionQLearning:
         self._seeded = False
         self._logger: Logger | None = None
         self._vec_env: VecEnv | None = None
-        self._avail: list[list[int]] | None = None
-        self._avail_mask: list[list[bool]] | None = None
+        self._avail: PerState | None = None
+        self._avail_mask: PerState | None = None
+        self._mask_table: np.ndarray | None = None
         self._mask_fn: Any = None
         self._setup_masks()
         self._n_prim = self.n_actions
@@ -344,10 +342,16 @@ class OptionQLearning:
             table_fn = self.env.get_wrapper_attr("mask_table")
         except AttributeError:
             table_fn = None
-        table = table_fn() if callable(table_fn) else None
+        table = None
+        if callable(table_fn):
+            try:
+                table = table_fn(copy=False)  # the OptionsWrapper's read-only table
+            except TypeError:  # another env's mask_table() without the argument
+                table = table_fn()
         if table is not None:
-            self._avail = [np.flatnonzero(row).tolist() for row in table]
-            self._avail_mask = table.tolist()
+            self._mask_table = table
+            self._avail = PerState(lambda s: np.flatnonzero(table[s]).tolist())
+            self._avail_mask = PerState(lambda s: table[s].tolist())
             self._mask_fn = None
             return
         self._avail = None
@@ -357,14 +361,32 @@ class OptionQLearning:
             self._mask_fn = None
 
     def _grow(self, s: int) -> None:
-        while s >= len(self._q):
-            self._q.append([self.initial_q] * self.n_actions)
+        if s >= self._n_rows:
+            self._n_rows = s + 1
 
     # --- SB3-like accessors --------------------------------------------------------------
     @property
+    def q_shape(self) -> tuple[int, int]:
+        """Shape of :attr:`q_table` (without making it)."""
+        return self._n_rows, self.n_actions
+
+    def visited_q(self) -> tuple[np.ndarray, np.ndarray]:
+        """The rows of ``Q`` made so far: ``(states, values)``, sorted by state.
+
+        Every other row is ``initial_q`` everywhere. Costs memory in the visited states only
+        (:attr:`q_table` makes all ``n_states`` rows).
+        """
+        states = np.fromiter(sorted(self._q), dtype=np.int64, count=len(self._q))
+        values = np.array([self._q[int(s)] for s in states], dtype=np.float64)
+        return states, values.reshape(states.size, self.n_actions)
+
+    @property
     def q_table(self) -> np.ndarray:
         """``Q`` as an ``(n_states, n_actions)`` array (a copy; assign to replace it)."""
-        return np.array(self._q, dtype=np.float64).reshape(len(self._q), self.n_actions)
+        q = np.full(self.q_shape, self.initial_q, dtype=np.float64)
+        states, values = self.visited_q()
+        q[states] = values
+        return q
 
     @q_table.setter
     def q_table(self, value: np.ndarray) -> None:
@@ -373,11 +395,17 @@ class OptionQLearning:
             raise ValueError(
                 f"q_table must have shape (n_states, {self.n_actions}), got {arr.shape}"
             )
-        self._q = arr.tolist()
+        self._q.clear()
+        keep = np.flatnonzero((arr != self.initial_q).any(axis=1))  # the others are initial_q
+        for s, row in zip(keep.tolist(), arr[keep].tolist()):
+            self._q[s] = row
+        self._n_rows = max(arr.shape[0], 0 if self.indexer.growing else self.indexer.n_states)
 
     @property
     def logger(self) -> Logger:
         if self._logger is None:
+            from stable_baselines3.common.utils import configure_logger
+
             self._logger = configure_logger(self.verbose, None, "", True)
         return self._logger
 
@@ -388,6 +416,8 @@ class OptionQLearning:
     def get_env(self) -> VecEnv:
         """The training env as a one-env ``VecEnv`` (what SB3 callbacks expect)."""
         if self._vec_env is None:
+            from stable_baselines3.common.vec_env import DummyVecEnv
+
             env = self.env
             self._vec_env = DummyVecEnv([lambda: env])
         return self._vec_env
@@ -408,6 +438,13 @@ class OptionQLearning:
     def _init_callback(self, callback: Any, progress_bar: bool) -> BaseCallback | None:
         if callback is None and not progress_bar:
             return None
+        from stable_baselines3.common.callbacks import (
+            BaseCallback,
+            CallbackList,
+            ConvertCallback,
+            ProgressBarCallback,
+        )
+
         if isinstance(callback, list):
             callback = CallbackList(callback)
         elif callback is not None and not isinstance(callback, BaseCallback):
@@ -455,10 +492,13 @@ class OptionQLearning:
             self.num_timesteps = 0
             self.num_primitive_steps = 0
             self.num_episodes = 0
-        if self.tensorboard_log is not None or self._logger is None:
+        if self.tensorboard_log is not None:
+            from stable_baselines3.common.utils import configure_logger
+
             self._logger = configure_logger(
                 self.verbose, self.tensorboard_log, tb_log_name, reset_num_timesteps
             )
+        # else: the default logger (stdout at verbose=1) is made on first use, see .logger
         total_timesteps = int(total_timesteps) + (0 if reset_num_timesteps else self.num_timesteps)
         cb = self._init_callback(callback, progress_bar)
         if cb is not None:
@@ -701,7 +741,7 @@ class OptionQLearning:
             self._grow(s)
             if masks is not None:
                 acts = np.flatnonzero(masks[min(i, len(masks) - 1)]).tolist()
-            elif self._avail is not None and s < len(self._avail):
+            elif self._avail is not None:
                 acts = self._avail[s]
             else:
                 acts = list(range(self.n_actions))
@@ -820,12 +860,23 @@ class OptionQLearning:
 
     def greedy_policy(self, masks: np.ndarray | None = None) -> np.ndarray:
         # masks: (n_states, n_actions) availability; default the env's (fixed) table
-        """Greedy action per state (lowest id among ties), respecting ``masks`` if given."""
-        q = self.q_table
-        if masks is None and self._avail is not None:
-            masks = np.zeros_like(q, dtype=bool)
-            for s, acts in enumerate(self._avail):
-                masks[s, acts] = True
+        """Greedy action per state (lowest id among ties), respecting ``masks`` if given.
+
+        Unvisited states (``Q = initial_q`` everywhere) get their lowest available action;
+        the cost is in the visited states plus one vectorised pass over ``masks``.
+        """
+        n = self._n_rows
+        if masks is None:
+            masks = self._mask_table
+        policy = np.zeros(n, dtype=np.int64)
         if masks is not None:
-            q = np.where(masks[: q.shape[0]], q, -np.inf)
-        return np.argmax(q, axis=1).astype(np.int64)
+            masks = np.asarray(masks, dtype=bool)[:n]
+            if masks.shape[1]:  # the lowest available id; action 0 where it is available
+                other = np.flatnonzero(~masks[:, 0])
+                policy[other] = np.argmax(masks[other], axis=1)
+        states, q = self.visited_q()
+        if states.size:
+            if masks is not None:
+                q = np.where(masks[states], q, -np.inf)
+            policy[states] = np.argmax(q, axis=1)
+        return policy

@@ -196,7 +196,12 @@ def test_every_rule_develops_options_in_smile(rule: str) -> None:
     assert [r.subgoal_rule for r in agent.records] == [rule, rule]
     assert [r.subgoal for r in agent.records] == options.subgoals
     if rule == "smile":
-        assert agent.records[0].interest and agent.records[0].rule_scores is None
+        assert agent.records[0].visited_interest and not agent.records[0].visited_rule_scores
+    else:
+        rec = agent.records[0]
+        assert not rec.visited_interest
+        if rule != "random":  # the random rule scores nothing
+            assert len(rec.visited_rule_scores) == len(rec.visited_states) > 0
     if rule == "hallways":
         assert set(options.subgoals) <= set(four_room_hallways(FourRoomEnv()))
     again = SMILe(gym.make("smile_sb3/FourRoom-v0"), seed=1, subgoal_rule=rule, **SMALL)
@@ -266,4 +271,4 @@ def test_cli_subgoal_rule_reaches_the_records(tmp_path: object) -> None:
     assert rc == 0
     records = json.loads((out / "records.json").read_text())["records"]
     assert records[0]["subgoal_rule"] == "betweenness"
-    assert len(records[0]["rule_scores"]) == FourRoomEnv().n_states
+    assert len(records[0]["visited_rule_scores"]) == len(records[0]["visited_states"]) > 0

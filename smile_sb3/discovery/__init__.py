@@ -23,10 +23,12 @@ Built-in rules (:data:`SUBGOAL_RULES`):
 - ``"hallways"``: the doorway cells of a Four-Room map. An *oracle* (it reads the map, not the
   model), for Four-Room only.
 
-Graphs are built on the states seen while babbling: an edge ``s -> s'`` wherever the model has
-``P[s, s'] > 0`` and ``s != s'`` (spectral rules use the undirected version, restricted to its
+A rule sees the model on the states seen while babbling only (``ctx.states``, sorted state ids;
+everything in the context is indexed by position in that array, so costs grow with what the
+agent visited, not with the state space). Graphs have an edge ``i -> j`` wherever
+``P[i, j] > 0`` and ``i != j`` (spectral rules use the undirected version, restricted to its
 largest connected component). A rule may only choose a *candidate* (a state left at least
-``min_visits`` times) that is not already a subgoal.
+``min_visits`` times) that is not already a subgoal, and returns its *position*.
 
 Example:
     >>> import numpy as np, scipy.sparse as sp
@@ -85,13 +87,15 @@ class DiscoveryContext:
     """
 
     P: Any
-    """Decision-level model, row-stochastic ``scipy.sparse`` matrix ``(n_states, n_states)``."""
+    """Decision-level model over the visited states, ``scipy.sparse`` ``(m, m)``."""
     counts: np.ndarray
-    """How often each state was left while babbling, shape ``(n_states,)``."""
+    """How often each visited state was left while babbling, shape ``(m,)``."""
     candidates: np.ndarray
-    """Bool mask ``(n_states,)`` of the states a rule may choose (left >= ``min_visits``)."""
+    """Bool mask ``(m,)`` of the states a rule may choose (left >= ``min_visits``)."""
+    states: np.ndarray | None = None
+    """The state id of each position (``None``: position = state id, ``arange(m)``)."""
     known_subgoals: tuple[int, ...] = ()
-    """Subgoals of the options already learned (never chosen again)."""
+    """Positions of the subgoals of the options already learned (never chosen again)."""
     gamma: float = 0.9
     """The interest discount (Eq. 2) of the SMILe rule."""
     min_prominence: float = 0.0
@@ -100,6 +104,8 @@ class DiscoveryContext:
     """The SMILe rule's local interest measure (a name or callable)."""
     interest_context: dict[str, Any] = field(default_factory=dict)
     """Extra keyword arguments of the local interest measure (``action_matrices``...)."""
+    solver: str = "auto"
+    """The SMILe rule's Eq. 2 solver (see :func:`smile_sb3.interest.global_interest`)."""
     primitive_P: Any = None
     """Transitions of the primitive actions alone (``None``: use ``P``)."""
     rng: np.random.Generator | None = None
@@ -109,7 +115,14 @@ class DiscoveryContext:
 
     @property
     def n_states(self) -> int:
+        """Number of positions (visited states)."""
         return int(self.P.shape[0])
+
+    def state_ids(self) -> np.ndarray:
+        """The state id of every position."""
+        if self.states is None:
+            return np.arange(self.n_states)
+        return np.asarray(self.states, dtype=np.int64)
 
 
 @dataclass(frozen=True)
@@ -122,9 +135,10 @@ class RuleResult:
     """
 
     choice: SubgoalChoice
-    """The subgoal (``None``: nothing to choose; babble again) with prominence and reason."""
+    """The subgoal's position in ``ctx.states`` (``None``: nothing to choose; babble again),
+    with prominence and reason."""
     scores: np.ndarray | None = None
-    """The rule's score of every state ``(n_states,)`` (``nan`` where it gives none)."""
+    """The rule's score at every position ``(m,)`` (``nan`` where it gives none)."""
     local_interest: np.ndarray | None = None
     """The SMILe rule's ``rho`` (other rules: ``None``)."""
 
@@ -329,29 +343,13 @@ def smile_rule(ctx: DiscoveryContext) -> RuleResult:
     """SMILe's interest: ``rho`` (Eq. 1 or the configured local measure), ``I`` by Eq. 2 on the
     states seen, ``argmax I`` over the candidates; ``None`` when ``I`` is flat
     (see :func:`smile_sb3.interest.choose_subgoal`)."""
-    P = ctx.P
-    n = P.shape[0]
-    counts = np.asarray(ctx.counts)
-    seen = (counts > 0) | (np.asarray(P.sum(axis=0)).ravel() > 0)
-    idx = np.flatnonzero(seen)
-    Psub = P[idx][:, idx]
     sub_ctx = dict(ctx.interest_context)
-    if "action_matrices" in sub_ctx:
-        sub_ctx["action_matrices"] = [Pa[idx][:, idx] for Pa in sub_ctx["action_matrices"]]
-    sub_ctx["counts"] = counts[idx]
+    sub_ctx["counts"] = np.asarray(ctx.counts)
     measure = get_local_interest(ctx.local_interest)
-    rho_sub = np.asarray(measure(Psub, **sub_ctx), dtype=np.float64)
-    I_sub = global_interest(Psub, rho_sub, ctx.gamma)
-    cand = np.asarray(ctx.candidates, dtype=bool)[idx]
-    pos = {int(s): i for i, s in enumerate(idx)}
-    exclude = [pos[s] for s in ctx.known_subgoals if s in pos]
-    choice = choose_subgoal(I_sub, cand, ctx.gamma, ctx.min_prominence, exclude)
-    if choice.subgoal is not None:
-        choice = SubgoalChoice(int(idx[choice.subgoal]), choice.prominence, choice.reason)
-    rho = np.zeros(n)
-    rho[idx] = rho_sub
-    interest = np.full(n, np.nan)
-    interest[idx] = I_sub
+    rho = np.asarray(measure(ctx.P, **sub_ctx), dtype=np.float64)
+    interest = global_interest(ctx.P, rho, ctx.gamma, method=ctx.solver)  # type: ignore[arg-type]
+    cand = np.asarray(ctx.candidates, dtype=bool)
+    choice = choose_subgoal(interest, cand, ctx.gamma, ctx.min_prominence, list(ctx.known_subgoals))
     return RuleResult(choice, interest, rho)
 
 
@@ -419,15 +417,17 @@ def hallways_rule(ctx: DiscoveryContext) -> RuleResult:
     """Oracle for Four-Room: the next doorway cell (in state-id order) not yet a subgoal.
 
     Reads the map (``ctx.env``), not the model: a labelled upper reference, not a discovery
-    rule. Doorways need not have been left ``min_visits`` times (only not be known subgoals).
+    rule. A doorway must have been seen while babbling, but need not have been left
+    ``min_visits`` times.
     """
-    doors = four_room_hallways(ctx.env)
+    pos = {int(s): i for i, s in enumerate(ctx.state_ids())}
+    doors = [pos[s] for s in four_room_hallways(ctx.env) if s in pos]  # the doorways seen
     known = {int(s) for s in ctx.known_subgoals}
     scores = np.zeros(ctx.n_states)
     scores[doors] = 1.0
-    for s in doors:
-        if s not in known:
-            return RuleResult(SubgoalChoice(int(s), 1.0, "oracle"), scores)
+    for i in doors:
+        if i not in known:
+            return RuleResult(SubgoalChoice(int(i), 1.0, "oracle"), scores)
     return RuleResult(SubgoalChoice(None, 0.0, "no-candidates"), scores)
 
 
