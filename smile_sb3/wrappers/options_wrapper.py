@@ -90,6 +90,9 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
     - ``action_mask``: on the step that ends an episode, the
       availability of each action in the final state, read-only — a ``VecEnv`` resets the env
       before a learner could call :meth:`action_masks` there (Gymnasium's key, as in Taxi).
+      Where the wrapped env reports its own ``info["action_mask"]`` (Taxi does, on every
+      ``reset`` and ``step``), that key is replaced by this wrapper's mask, shape
+      ``(n_actions,)``, and the env's primitive mask moves to ``info["primitive_action_mask"]``.
 
     An option stops at once when the episode terminates or truncates (put ``TimeLimit`` inside
     this wrapper so it counts primitive steps). :meth:`action_masks` gives the available actions
@@ -242,7 +245,15 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         obs, info = self.env.reset(seed=seed, options=options)
         self._obs = obs
         self._state = None
+        if "action_mask" in info:
+            self._own_mask(info)
         return obs, info
+
+    def _own_mask(self, info: dict[str, Any]) -> None:
+        """Put this wrapper's mask in ``info["action_mask"]`` (the env's one moves aside)."""
+        if "action_mask" in info and "primitive_action_mask" not in info:
+            info["primitive_action_mask"] = info["action_mask"]
+        info["action_mask"] = self._current_mask()
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         a = action if type(action) is int else int(action)
@@ -257,8 +268,8 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
             info["option_discount"] = self.gamma
             info["option"] = -1
             info["option_interrupted"] = False
-            if term or trunc:
-                info["action_mask"] = self._current_mask()
+            if term or trunc or "action_mask" in info:
+                self._own_mask(info)
             return obs, float(r), bool(term), bool(trunc), info
         if not 0 <= a < self.options.n_actions:
             raise ValueError(f"action must be in [0, {self.options.n_actions}), got {action!r}")
@@ -279,8 +290,8 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         info["option_discount"] = self._disc
         info["option"] = a - n_prim
         info["option_interrupted"] = not reached
-        if self._term or self._trunc:
-            info["action_mask"] = self._current_mask()
+        if self._term or self._trunc or "action_mask" in info:
+            self._own_mask(info)
         return self._obs, self._ret, self._term, self._trunc, info
 
     # --- the one routine that executes options -------------------------------------------
