@@ -11,6 +11,7 @@ import argparse
 import importlib
 import json
 import sys
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -208,6 +209,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     from smile_sb3.options import OptionsFileError
 
+    show = warnings.showwarning
+    warnings.showwarning = _one_line_warning
     try:
         return int(args.func(args) or 0)
     except (CLIError, ValueError, TypeError, FileNotFoundError, OptionsFileError) as exc:
@@ -216,6 +219,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("smile-sb3: interrupted (the last checkpoint is kept)", file=sys.stderr)
         return 130
+    finally:
+        warnings.showwarning = show
+
+
+def _one_line_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: Any = None,
+    line: str | None = None,
+) -> None:
+    """The CLI's warnings: ``smile-sb3: warning: MESSAGE`` on stderr."""
+    print(f"smile-sb3: warning: {message}", file=sys.stderr)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -99,6 +99,10 @@ class TrainResult:
     """Undiscounted primitive returns of the evaluation episodes (if any)."""
     saved: str | None = None
     """Where the model was saved."""
+    one_hot: bool = False
+    """Whether the observations were one-hot encoded
+    (:class:`~smile_sb3.wrappers.OneHotObservation`: SB3's ``MlpPolicy`` takes no ``Tuple`` /
+    ``Dict`` observations)."""
 
 
 def _cli_error(message: str) -> Exception:
@@ -115,6 +119,11 @@ def make_train_env(
 ) -> tuple[Any, Any]:
     """``OptionsWrapper(Monitor(gym.make(env_id)), options, gamma)`` and the options.
 
+    Without options, an env whose observations SMILe cannot index (e.g. ``CartPole-v1``'s
+    continuous ``Box``) is returned as ``Monitor(gym.make(env_id))``: any env SB3 supports
+    trains without options. With options the observations must be ones SMILe indexes
+    (``Discrete``, ``MultiDiscrete``, ``Tuple`` / ``Dict`` of ``Discrete``, integer ``Box``).
+
     Args:
         env_id: a Gymnasium id (this package's envs are registered).
         options_path: an options file (``smile-sb3 develop`` writes one), or ``None``.
@@ -125,7 +134,9 @@ def make_train_env(
         ``(env, options)``; ``options`` is ``None`` without ``options_path``.
 
     Raises:
-        CLIError: the env cannot be made. FileNotFoundError / OptionsFileError: bad options.
+        CLIError: the env cannot be made, has no ``Discrete`` action space, or has options
+            but observations SMILe cannot index. FileNotFoundError / OptionsFileError: bad
+            options.
 
     Example:
         >>> env, options = make_train_env("FrozenLake-v1", gamma=0.9)
@@ -134,11 +145,14 @@ def make_train_env(
         >>> obs, info = env.reset(seed=0)
         >>> env.step(2)[4]["option_steps"]  # a primitive step
         1
+        >>> make_train_env("CartPole-v1")[0].observation_space.shape  # Monitor(CartPole)
+        (4,)
     """
     from stable_baselines3.common.monitor import Monitor
 
     from smile_sb3.cli import make_env
     from smile_sb3.options import OptionSet
+    from smile_sb3.spaces import StateIndexer
     from smile_sb3.wrappers.options_wrapper import OptionsWrapper
 
     base = Monitor(make_env(env_id, **(env_kwargs or {})))
@@ -147,8 +161,55 @@ def make_train_env(
             f"env {env_id!r} has the action space {base.action_space}; smile-sb3 train needs a "
             "Discrete one"
         )
+    try:
+        StateIndexer(base.observation_space)
+    except TypeError:
+        if options_path is not None:
+            raise _cli_error(
+                f"--options needs observations SMILe can index (Discrete, MultiDiscrete, Tuple "
+                f"or Dict of Discrete, integer Box); {env_id!r} has {base.observation_space}: "
+                "train without --options, or discretise the observations first (a "
+                "gymnasium.ObservationWrapper)"
+            ) from None
+        return base, None
     options = OptionSet.load(options_path, base) if options_path is not None else None
     return OptionsWrapper(base, options, gamma=gamma), options
+
+
+def _warn_if_reward_free(env: Any, env_id: str) -> None:
+    """Warn when the env cannot pay any reward (a Four-Room world without a goal).
+
+    Example:
+        >>> import warnings
+        >>> with warnings.catch_warnings(record=True) as caught:
+        ...     warnings.simplefilter("always")
+        ...     _warn_if_reward_free(gym.make("smile_sb3/FourRoom-v0"), "FourRoom")
+        ...     _warn_if_reward_free(gym.make("smile_sb3/FourRoom-v0", goal=103), "FourRoom")
+        >>> [str(w.message)[:22] for w in caught]
+        ['FourRoom has no goal: ']
+    """
+    import warnings
+
+    from smile_sb3.envs.four_room import FourRoomEnv
+
+    inner = env.unwrapped
+    if isinstance(inner, FourRoomEnv) and inner.goal_state is None:
+        warnings.warn(
+            f"{env_id} has no goal: every reward is 0, so there is nothing to learn; give it "
+            "one, e.g. --env-kwargs goal=103 (the bottom-right corner; a state id or row,col) "
+            "or gym.make(..., goal=103)",
+            UserWarning,
+            stacklevel=2,
+        )
+
+
+def _sb3_observations(env: Any) -> Any:
+    """``OneHotObservation(env)`` where SB3's ``MlpPolicy`` takes no such observation."""
+    from smile_sb3.wrappers.one_hot import OneHotObservation
+
+    if isinstance(env.observation_space, (gym.spaces.Tuple, gym.spaces.Dict)):
+        return OneHotObservation(env)
+    return env
 
 
 def _build_model(
@@ -199,14 +260,14 @@ def _build_model(
     return PPO(policy, env, **common, **kwargs)
 
 
-def _evaluate(model: Any, env: Any, episodes: int, seed: int | None) -> list[float]:
-    """Greedy episodes (masked); the Monitor below the OptionsWrapper gives the returns."""
+def _evaluate(model: Any, env: Any, episodes: int, seed: int | None, masked: bool) -> list[float]:
+    """Greedy episodes (masked with options); the innermost Monitor gives the returns."""
     returns: list[float] = []
     obs, _ = env.reset(seed=None if seed is None else seed + 1_000_003)
-    masked = len(env.options) > 0
+    masks = env.get_wrapper_attr("action_masks") if masked else None
     while len(returns) < episodes:
-        if masked:
-            action, _ = model.predict(obs, deterministic=True, action_masks=env.action_masks())
+        if masks is not None:
+            action, _ = model.predict(obs, deterministic=True, action_masks=masks())
         else:
             action, _ = model.predict(obs, deterministic=True)
         obs, _, term, trunc, _ = env.step(int(action))
@@ -286,9 +347,19 @@ def train(
         )
     env, opts = make_train_env(env_id, options, gamma, env_kwargs)
     has_options = opts is not None and len(opts) > 0
+    if algo == "q" and not hasattr(env, "options"):
+        raise _cli_error(
+            f"--algo q (tabular) needs observations SMILe can index (Discrete, MultiDiscrete, "
+            f"Tuple or Dict of Discrete, integer Box); {env_id!r} has {env.observation_space}: "
+            "use an SB3 algorithm (smdp-dqn, dqn, ppo)"
+        )
+    wrapped = env if algo == "q" else _sb3_observations(env)
+    one_hot = wrapped is not env
+    env = wrapped
     model = _build_model(
         algo, env, has_options, gamma, seed, tensorboard, dict(hyperparams or {}), device, verbose
     )
+    _warn_if_reward_free(env, env_id)
     stats = OptionStatsCallback()
     model.learn(
         int(timesteps),
@@ -304,10 +375,13 @@ def train(
         primitive_steps=stats.primitive_steps,
         episodes=len(stats.episode_returns),
         mean_return=float(np.mean(recent)) if recent else float("nan"),
+        one_hot=one_hot,
     )
     if eval_episodes:
         eval_env, _ = make_train_env(env_id, options, gamma, env_kwargs)
-        result.eval_returns = _evaluate(model, eval_env, int(eval_episodes), seed)
+        if one_hot:
+            eval_env = _sb3_observations(eval_env)
+        result.eval_returns = _evaluate(model, eval_env, int(eval_episodes), seed, has_options)
     if save is not None:
         path = model.save(save)
         result.saved = str(path) if path is not None else _zip_name(save)
@@ -424,6 +498,11 @@ def _run_train(args: argparse.Namespace) -> int:
         f"primitive steps, {result.episodes} episodes, mean extrinsic return "
         f"{result.mean_return:.3f} (last {min(result.episodes, 100)} episodes)"
     )
+    if result.one_hot:
+        print(
+            f"(observations of {args.env} one-hot encoded by smile_sb3.wrappers.OneHotObservation:"
+            " SB3's MlpPolicy takes no Tuple or Dict observations)"
+        )
     if result.eval_returns:
         print(
             f"evaluation: mean return {np.mean(result.eval_returns):.3f} over "

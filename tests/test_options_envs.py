@@ -44,7 +44,7 @@ class GridWithMask(gym.Env[np.ndarray, np.int64]):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         dr, dc = [(1, 0), (0, 1), (-1, 0), (0, -1)][int(action)]
-        self.pos = np.clip(self.pos + (dr, dc), 0, 2)
+        self.pos = np.clip(self.pos + np.array([dr, dc]), 0, 2)
         done = bool((self.pos == 2).all())
         return self.pos.copy(), float(done), done, False, {"action_mask": self._mask()}
 

@@ -208,6 +208,12 @@ class SMDPDQN(DQN):
         )
 
     def _setup_model(self) -> None:
+        if isinstance(self.observation_space, spaces.Tuple):
+            raise NotImplementedError(
+                f"SB3 takes no {self.observation_space} observations: wrap the env in "
+                "smile_sb3.wrappers.OneHotObservation (outside any OptionsWrapper) to give the "
+                "networks one-hot state ids"
+            )
         if self.replay_buffer_class is None:
             if isinstance(self.observation_space, spaces.Dict):
                 self.replay_buffer_class = SMDPDictReplayBuffer
