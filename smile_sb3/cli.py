@@ -129,7 +129,17 @@ def _run_develop(args: argparse.Namespace) -> int:
         from smile_sb3.callbacks import TensorBoardDevelopmentCallback
 
         callbacks.append(TensorBoardDevelopmentCallback(args.tensorboard))
-    options = agent.develop(args.skills, callback=callbacks, progress_bar=not args.no_progress)
+    try:
+        options = agent.develop(
+            args.skills, callback=callbacks, progress_bar=not args.no_progress
+        )
+    except KeyboardInterrupt:
+        if not ckpt.exists():
+            raise KeyboardInterrupt("interrupted before the first skill: nothing saved") from None
+        raise KeyboardInterrupt(
+            f"interrupted; {ckpt} keeps the skills developed so far: continue with "
+            f"--resume --out {out}"
+        ) from None
     out.mkdir(parents=True, exist_ok=True)
     path = options.save(out / "options")
     from smile_sb3.options import atomic_write_bytes
@@ -216,8 +226,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (CLIError, ValueError, TypeError, FileNotFoundError, OptionsFileError) as exc:
         print(f"smile-sb3: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("smile-sb3: interrupted (the last checkpoint is kept)", file=sys.stderr)
+    except KeyboardInterrupt as exc:  # the commands say in the message what was kept
+        print(f"smile-sb3: {exc or 'interrupted'}", file=sys.stderr)
         return 130
     finally:
         warnings.showwarning = show

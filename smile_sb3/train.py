@@ -323,6 +323,8 @@ def train(
     Raises:
         ValueError: unknown ``algo`` or bad numbers. CLIError: ``dqn`` with options, or a bad
             env id.
+        KeyboardInterrupt: interrupted (Ctrl-C) while learning; with ``save``, the model so far
+            is saved first as ``<save>_interrupted.zip``, and the message says so.
 
     Example:
         >>> from smile_sb3.train import train
@@ -361,12 +363,26 @@ def train(
     )
     _warn_if_reward_free(env, env_id)
     stats = OptionStatsCallback()
-    model.learn(
-        int(timesteps),
-        callback=stats,
-        tb_log_name=_run_name(algo, env_id, seed, has_options),
-        progress_bar=progress_bar,
-    )
+    try:
+        model.learn(
+            int(timesteps),
+            callback=stats,
+            tb_log_name=_run_name(algo, env_id, seed, has_options),
+            progress_bar=progress_bar,
+        )
+    except KeyboardInterrupt:
+        if save is None:
+            raise KeyboardInterrupt(
+                f"interrupted after {stats.decisions} decisions; nothing saved (pass --save PATH "
+                "to keep the model of an interrupted run)"
+            ) from None
+        stem = save[:-4] if save.endswith(".zip") else save
+        path = model.save(stem + "_interrupted")
+        where = str(path) if path is not None else stem + "_interrupted.zip"
+        raise KeyboardInterrupt(
+            f"interrupted after {stats.decisions} of {int(timesteps)} decisions; the model so "
+            f"far is saved to {where} ({_zip_name(save)} is not written)"
+        ) from None
     recent = stats.episode_returns[-100:]
     result = TrainResult(
         model=model,

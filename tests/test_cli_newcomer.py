@@ -81,3 +81,79 @@ def test_readme_cli_table_shows_the_goal() -> None:
     readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
     row = next(line for line in readme.splitlines() if line.startswith("| `smile-sb3 train"))
     assert "--env-kwargs goal=103" in row
+
+
+# --- item 5: Ctrl-C says the truth and keeps what it says -------------------------------------
+def _interrupt_after(monkeypatch: pytest.MonkeyPatch, n: int) -> None:
+    """Make OptionStatsCallback raise KeyboardInterrupt (a Ctrl-C) at its n-th step."""
+    from smile_sb3.callbacks.option_stats import OptionStatsCallback
+
+    original = OptionStatsCallback._on_step
+    calls = {"n": 0}
+
+    def on_step(self: OptionStatsCallback) -> bool:
+        calls["n"] += 1
+        if calls["n"] == n:
+            raise KeyboardInterrupt
+        return original(self)
+
+    monkeypatch.setattr(OptionStatsCallback, "_on_step", on_step)
+
+
+@pytest.mark.parametrize("algo", ["smdp-dqn", "q"])
+def test_ctrl_c_during_train_saves_the_model(
+    algo: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _interrupt_after(monkeypatch, 30)
+    save = tmp_path / "model"
+    args = ["train", "--algo", algo, "--env", "FrozenLake-v1", "--timesteps", "1000"]
+    rc = main([*args, "--no-progress", "--save", str(save)])
+    assert rc == 130
+    err = capsys.readouterr().err.strip()
+    saved = tmp_path / "model_interrupted.zip"
+    assert err == (
+        f"smile-sb3: interrupted after 29 of 1000 decisions; the model so far is saved to "
+        f"{saved} ({save}.zip is not written)"
+    )
+    assert saved.is_file() and not (tmp_path / "model.zip").exists()
+    if algo == "smdp-dqn":
+        from smile_sb3.smdp_dqn import SMDPDQN
+
+        assert SMDPDQN.load(saved).num_timesteps >= 29
+
+
+def test_ctrl_c_during_train_without_save_says_nothing_is_saved(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _interrupt_after(monkeypatch, 5)
+    rc = main(["train", "--algo", "q", "--env", "FrozenLake-v1", "--timesteps", "100"])
+    assert rc == 130
+    err = capsys.readouterr().err
+    assert "nothing saved" in err and "checkpoint" not in err
+
+
+def test_ctrl_c_during_develop_points_at_the_checkpoint(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from smile_sb3 import SMILe
+
+    original = SMILe.acquire
+    calls = {"n": 0}
+
+    def acquire(self: SMILe, *args: object, **kwargs: object) -> object:
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        return original(self, *args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(SMILe, "acquire", acquire)
+    out = tmp_path / "dev"
+    args = ["develop", "--env", "FrozenLake-v1", "--skills", "3", "--babbling-episodes", "2"]
+    rc = main([*args, "--acquisition-episodes", "5", "--no-progress", "--out", str(out)])
+    assert rc == 130
+    err = capsys.readouterr().err.strip()
+    assert err == (
+        f"smile-sb3: interrupted; {out / 'checkpoint.zip'} keeps the skills developed so far: "
+        f"continue with --resume --out {out}"
+    )
+    assert (out / "checkpoint.zip").is_file()
