@@ -11,6 +11,7 @@ import argparse
 import importlib
 import json
 import sys
+import tempfile
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
@@ -56,6 +57,32 @@ def make_env(env_id: str, **kwargs: Any) -> Any:
         raise CLIError(f"cannot make env {env_id!r}: {exc}") from exc
 
 
+def check_writable_dir(path: str | Path, flag: str) -> None:
+    """Make the folder ``path`` (with parents) and check it takes files; else a ``CLIError``.
+
+    Called before any work, so that a bad ``--out`` fails at once rather than after the work.
+
+    Example:
+        >>> import tempfile
+        >>> folder = Path(tempfile.mkdtemp())
+        >>> check_writable_dir(folder / "new", "--out")
+        >>> (folder / "file").write_text("x") and None
+        >>> check_writable_dir(folder / "file", "--out")  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        smile_sb3.cli.CLIError: --out .../file is a file, not a folder: choose a folder
+    """
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise CLIError(f"{flag} {p} is a file, not a folder: choose a folder")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=p):
+            pass
+    except OSError as exc:
+        raise CLIError(f"{flag} {p} is not a writable folder ({exc.strerror or exc})") from None
+
+
 # --- develop ---------------------------------------------------------------------------------
 def _add_develop(sub: Any) -> None:
     p = sub.add_parser(
@@ -99,8 +126,9 @@ def _run_develop(args: argparse.Namespace) -> int:
     from smile_sb3.plotting import grid_layout, plot_interest_map
     from smile_sb3.smile import SMILe
 
-    env = make_env(args.env)
     out = Path(args.out)
+    check_writable_dir(out, "--out")
+    env = make_env(args.env)
     kwargs = {
         k: v
         for k, v in {
@@ -130,9 +158,7 @@ def _run_develop(args: argparse.Namespace) -> int:
 
         callbacks.append(TensorBoardDevelopmentCallback(args.tensorboard))
     try:
-        options = agent.develop(
-            args.skills, callback=callbacks, progress_bar=not args.no_progress
-        )
+        options = agent.develop(args.skills, callback=callbacks, progress_bar=not args.no_progress)
     except KeyboardInterrupt:
         if not ckpt.exists():
             raise KeyboardInterrupt("interrupted before the first skill: nothing saved") from None

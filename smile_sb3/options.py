@@ -415,6 +415,15 @@ class OptionSet:
                 bad = zf.testzip()
                 if bad is not None:
                     raise OptionsFileError(f"{source}: member {bad} is corrupt (CRC mismatch)")
+                names = set(zf.namelist())
+                if "manifest.json" not in names and {"state.json", "options.zip"} <= names:
+                    raise OptionsFileError(
+                        f"{source} is a development checkpoint (smile-sb3 develop's "
+                        "checkpoint.zip), not an options file: pass the options.zip that develop "
+                        "writes next to it, or finish the run with smile-sb3 develop --resume "
+                        "--out DIR (it writes DIR/options.zip); in Python, "
+                        "SMILe.resume(checkpoint, env).options"
+                    )
                 manifest = json.loads(zf.read("manifest.json"))
                 if manifest.get("format") != FORMAT_NAME:
                     raise OptionsFileError(f"{source} is not a smile-sb3 options file")
@@ -468,13 +477,16 @@ class OptionSet:
             env: the (primitive-action) env the options are for; ``None`` skips the check.
 
         Raises:
-            FileNotFoundError: no such file.
+            FileNotFoundError: no such file, or ``path`` is a folder.
             OptionsFileError: corrupt, truncated, another version, or made for another env
                 (different state or action counts, or observation space).
         """
         p = resolve_path(path, for_writing=False)
         if not p.exists():
             raise FileNotFoundError(f"options file not found: {path} (nor {p})")
+        if p.is_dir():
+            hint = f": pass {p / 'options.zip'}" if (p / "options.zip").is_file() else ""
+            raise FileNotFoundError(f"{path} is a folder, not an options file{hint}")
         out = cls.from_bytes(p.read_bytes(), source=str(p))
         if env is not None:
             out.check_env(env, source=str(p))

@@ -260,6 +260,57 @@ def _build_model(
     return PPO(policy, env, **common, **kwargs)
 
 
+def _algo_classes(algo: str) -> list[type]:
+    """The classes ``algo`` may build (PPO: plain, or MaskablePPO with options)."""
+    if algo == "q":
+        from smile_sb3.tabular import OptionQLearning
+
+        return [OptionQLearning]
+    if algo == "smdp-dqn":
+        from smile_sb3.smdp_dqn import SMDPDQN
+
+        return [SMDPDQN]
+    if algo == "dqn":
+        from stable_baselines3 import DQN
+
+        return [DQN]
+    from sb3_contrib import MaskablePPO
+    from stable_baselines3 import PPO
+
+    return [PPO, MaskablePPO]
+
+
+def _check_hyperparams(algo: str, hyperparams: dict[str, Any]) -> None:
+    """A ``ValueError`` naming the key for an unknown hyperparameter or a non-number.
+
+    Example:
+        >>> _check_hyperparams("dqn", {"learning_rate": "abc"})  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        ValueError: hyperparameter learning_rate='abc' of dqn must be a number (e.g. ...)
+    """
+    import inspect
+
+    for cls in _algo_classes(algo):
+        params = inspect.signature(cls.__init__).parameters  # type: ignore[misc]
+        for key, value in hyperparams.items():
+            if key == "policy":
+                continue
+            if key not in params and not any(p.kind is p.VAR_KEYWORD for p in params.values()):
+                known = sorted(k for k in params if k not in ("self", "env") and k[0] != "_")
+                raise ValueError(
+                    f"unknown hyperparameter {key!r} of {algo} ({cls.__name__}); known: "
+                    f"{', '.join(known)}"
+                )
+            default = DEFAULT_HYPERPARAMS[algo].get(key, getattr(params.get(key), "default", None))
+            numeric = isinstance(default, (int, float)) and not isinstance(default, bool)
+            if numeric and not (isinstance(value, (int, float)) and not isinstance(value, bool)):
+                raise ValueError(
+                    f"hyperparameter {key}={value!r} of {algo} must be a number (e.g. "
+                    f"{key}={default!r})"
+                )
+
+
 def _evaluate(model: Any, env: Any, episodes: int, seed: int | None, masked: bool) -> list[float]:
     """Greedy episodes (masked with options); the innermost Monitor gives the returns."""
     returns: list[float] = []
@@ -347,6 +398,7 @@ def train(
             f"set {', '.join(clash)} with its own option (--gamma, --seed, --env, --tensorboard, "
             "--device, --verbose), not in the hyperparameters"
         )
+    _check_hyperparams(algo, hyperparams or {})
     env, opts = make_train_env(env_id, options, gamma, env_kwargs)
     has_options = opts is not None and len(opts) > 0
     if algo == "q" and not hasattr(env, "options"):
@@ -490,9 +542,14 @@ def add_cli(subparsers: Any) -> None:
 
 
 def _run_train(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from smile_sb3.cli import check_writable_dir
     from smile_sb3.wrappers.options_wrapper import check_gamma
 
     check_gamma(args.gamma)
+    if args.save is not None:
+        check_writable_dir(Path(args.save).parent, "--save's folder")
     result = train(
         args.algo,
         args.env,

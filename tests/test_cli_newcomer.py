@@ -157,3 +157,88 @@ def test_ctrl_c_during_develop_points_at_the_checkpoint(
         f"continue with --resume --out {out}"
     )
     assert (out / "checkpoint.zip").is_file()
+
+
+# --- item 6: one-line errors, exit status 2, before any work ---------------------------------
+def _develop_must_not_run(monkeypatch: pytest.MonkeyPatch) -> None:
+    from smile_sb3 import SMILe
+
+    def develop(*args: object, **kwargs: object) -> None:
+        raise AssertionError("develop ran before --out was checked")
+
+    monkeypatch.setattr(SMILe, "develop", develop)
+
+
+@pytest.mark.parametrize("kind", ["file", "below-a-file"])
+def test_develop_out_is_checked_before_any_work(
+    kind: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _develop_must_not_run(monkeypatch)
+    (tmp_path / "file").write_text("x")
+    out = tmp_path / "file" if kind == "file" else tmp_path / "file" / "sub"
+    rc = main(["develop", "--env", "FrozenLake-v1", "--out", str(out), "--no-progress"])
+    assert rc == 2
+    line = _one_line_error(capsys.readouterr().err)
+    assert f"--out {out}" in line
+    assert ("is a file" if kind == "file" else "not a writable folder") in line
+
+
+def test_train_save_folder_is_checked_before_training(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (tmp_path / "file").write_text("x")
+    rc = main(
+        ["train", "--algo", "q", "--env", "FrozenLake-v1", "--timesteps", "10",
+         "--save", str(tmp_path / "file" / "model"), "--no-progress"]
+    )
+    assert rc == 2
+    out, err = capsys.readouterr()
+    assert "--save's folder" in _one_line_error(err) and "decisions" not in out
+
+
+def test_options_pointing_at_a_folder(
+    options_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    folder = options_file.parent
+    args = ["train", "--algo", "q", "--env", FR, "--timesteps", "10", "--no-progress"]
+    assert main([*args, "--options", str(folder)]) == 2
+    line = _one_line_error(capsys.readouterr().err)
+    assert line == (
+        f"smile-sb3: error: {folder} is a folder, not an options file: pass {options_file}"
+    )
+    assert main([*args, "--options", str(tmp_path)]) == 2  # no options.zip in it: no hint
+    assert _one_line_error(capsys.readouterr().err).endswith("is a folder, not an options file")
+
+
+@pytest.mark.parametrize(
+    ("hyperparam", "message"),
+    [
+        ("learning_rate=abc", "hyperparameter learning_rate='abc' of smdp-dqn must be a number"),
+        ("tau=x", "hyperparameter tau='x' of smdp-dqn must be a number"),
+        ("not_a_parameter=1", "unknown hyperparameter 'not_a_parameter' of smdp-dqn"),
+    ],
+)
+def test_bad_hyperparameter_values(
+    hyperparam: str, message: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    rc = main(
+        ["train", "--algo", "smdp-dqn", "--env", "FrozenLake-v1", "--timesteps", "10",
+         "--no-progress", "--hyperparams", hyperparam]
+    )
+    assert rc == 2
+    assert message in _one_line_error(capsys.readouterr().err)
+
+
+def test_checkpoint_passed_as_options(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "dev"
+    args = ["develop", "--env", "FrozenLake-v1", "--skills", "1", "--babbling-episodes", "2"]
+    assert main([*args, "--acquisition-episodes", "5", "--no-progress", "--out", str(out)]) == 0
+    capsys.readouterr()
+    rc = main(
+        ["train", "--algo", "q", "--env", "FrozenLake-v1", "--timesteps", "10", "--no-progress",
+         "--options", str(out / "checkpoint.zip")]
+    )
+    assert rc == 2
+    line = _one_line_error(capsys.readouterr().err)
+    assert "is a development checkpoint" in line and "corrupt" not in line
+    assert "options.zip" in line and "--resume" in line
