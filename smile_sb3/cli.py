@@ -22,6 +22,8 @@ __all__ = ["build_parser", "main"]
 DEFAULT_ENV = "smile_sb3/FourRoom-v0"
 _REPRODUCE_MODULES = ("smile_sb3.experiments.four_room", "smile_sb3.experiments.playworld")
 _TOP_MODULES = ("smile_sb3.train",)
+LOCAL_INTEREST_CHOICES = ("smile", "entropy", "controllability")
+"""The built-in measures of ``smile_sb3.interest.LOCAL_INTEREST`` (``--local-interest``)."""
 
 
 class CLIError(Exception):
@@ -94,7 +96,12 @@ def _add_develop(sub: Any) -> None:
     )
     p.add_argument("--env", default=DEFAULT_ENV, help=f"Gymnasium env id (default {DEFAULT_ENV})")
     p.add_argument("--skills", type=_positive_int, default=4, help="number of skills (default 4)")
-    p.add_argument("--seed", type=_nonneg_int, default=0, help="seed (default 0)")
+    p.add_argument(
+        "--seed",
+        type=_nonneg_int,
+        default=None,
+        help="seed (default 0; with --resume, the checkpoint's, which cannot be changed)",
+    )
     p.add_argument("--out", default="runs/develop", help="output folder (default runs/develop)")
     p.add_argument(
         "--resume", action="store_true", help="continue from OUT/checkpoint.zip if it exists"
@@ -106,7 +113,8 @@ def _add_develop(sub: Any) -> None:
     p.add_argument(
         "--local-interest",
         default=None,
-        help="local interest measure: smile (Eq. 1), entropy, controllability",
+        choices=LOCAL_INTEREST_CHOICES,
+        help="local interest measure: smile (Eq. 1, default), entropy, controllability",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--tensorboard", default=None, metavar="DIR", help="TensorBoard folder")
@@ -120,6 +128,20 @@ def _add_develop(sub: Any) -> None:
         "--dqn-timesteps", type=_positive_int, default=20_000, help="decisions per skill (dqn)"
     )
     p.set_defaults(func=_run_develop)
+
+
+def _check_resume(agent: Any, args: argparse.Namespace, ckpt: Path) -> None:
+    """Refuse a ``--resume`` whose ``--seed`` or ``--skills`` contradicts the checkpoint."""
+    if args.seed is not None and args.seed != agent.seed:
+        raise CLIError(
+            f"--seed {args.seed} differs from the seed {agent.seed} of {ckpt}: a resumed run "
+            f"keeps its seed (drop --seed, or start afresh in another --out)"
+        )
+    if args.skills < len(agent.options):
+        raise CLIError(
+            f"--skills {args.skills} is below the {len(agent.options)} skills {ckpt} already "
+            f"has: pass --skills {len(agent.options)} or more (its options are kept as they are)"
+        )
 
 
 def _run_develop(args: argparse.Namespace) -> int:
@@ -147,11 +169,13 @@ def _run_develop(args: argparse.Namespace) -> int:
     ckpt = out / "checkpoint.zip"
     if args.resume and ckpt.exists():
         agent = SMILe.resume(ckpt, env, **kwargs)
+        _check_resume(agent, args, ckpt)
         print(f"resuming from {ckpt} with {len(agent.options)} skills")
     else:
         if ckpt.exists() and not args.resume:
             raise CLIError(f"{ckpt} exists: pass --resume to continue it, or choose another --out")
-        agent = SMILe(env, seed=args.seed, checkpoint_dir=out, **kwargs)
+        seed = 0 if args.seed is None else args.seed
+        agent = SMILe(env, seed=seed, checkpoint_dir=out, **kwargs)
     callbacks = []
     if args.tensorboard is not None:
         from smile_sb3.callbacks import TensorBoardDevelopmentCallback

@@ -50,7 +50,6 @@ def test_corrupt_checkpoint_one_line_error_nothing_overwritten(
     (["develop", "--env", "CartPole-v1"], "not supported"),
     (["develop", "--env", "NoSuchEnv-v0"], "cannot make env"),
     (["develop", "--interest-gamma", "1.5"], "interest_gamma"),
-    (["develop", "--local-interest", "novelty"], "local_interest"),
 ])
 def test_bad_arguments_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                 argv: list[str], needle: str) -> None:

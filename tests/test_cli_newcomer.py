@@ -242,3 +242,61 @@ def test_checkpoint_passed_as_options(tmp_path: Path, capsys: pytest.CaptureFixt
     line = _one_line_error(capsys.readouterr().err)
     assert "is a development checkpoint" in line and "corrupt" not in line
     assert "options.zip" in line and "--resume" in line
+
+
+# --- item 7: --resume refuses what contradicts the checkpoint --------------------------------
+DEV_FAST = ["--env", "FrozenLake-v1", "--babbling-episodes", "10", "--acquisition-episodes", "5"]
+
+
+@pytest.fixture(scope="module")
+def two_skill_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("dev2")
+    assert main(["develop", *DEV_FAST, "--skills", "2", "--seed", "4", "--no-progress",
+                 "--out", str(out)]) == 0
+    return out
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--seed", "5", "--skills", "3"], "--seed 5 differs from the seed 4 of"),
+        (["--skills", "1"], "--skills 1 is below the 2 skills"),
+    ],
+    ids=["seed", "skills"],
+)
+def test_resume_refuses_contradictions(
+    extra: list[str], message: str, two_skill_run: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    before = (two_skill_run / "checkpoint.zip").read_bytes()
+    capsys.readouterr()
+    rc = main(["develop", *DEV_FAST, "--resume", "--no-progress", "--out", str(two_skill_run),
+               *extra])
+    assert rc == 2
+    assert message in _one_line_error(capsys.readouterr().err)
+    assert (two_skill_run / "checkpoint.zip").read_bytes() == before
+
+
+def test_resume_with_the_same_seed_is_accepted(
+    two_skill_run: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    rc = main(["develop", *DEV_FAST, "--resume", "--no-progress", "--out", str(two_skill_run),
+               "--seed", "4", "--skills", "2"])
+    assert rc == 0
+    assert "resuming from" in capsys.readouterr().out
+
+
+# --- item 14: --local-interest lists its choices ---------------------------------------------
+def test_local_interest_choices_in_help(capsys: pytest.CaptureFixture[str]) -> None:
+    from smile_sb3.cli import LOCAL_INTEREST_CHOICES
+    from smile_sb3.interest import LOCAL_INTEREST
+
+    assert set(LOCAL_INTEREST_CHOICES) == set(LOCAL_INTEREST)
+    with pytest.raises(SystemExit) as exc:
+        main(["develop", "--help"])
+    assert exc.value.code == 0
+    assert "--local-interest {smile,entropy,controllability}" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as exc:
+        main(["develop", "--local-interest", "novelty"])
+    assert exc.value.code == 2
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert last.startswith("smile-sb3 develop: error: argument --local-interest: invalid choice")
