@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import re
 import sys
 import tempfile
 import warnings
@@ -83,6 +84,29 @@ def check_writable_dir(path: str | Path, flag: str) -> None:
             pass
     except OSError as exc:
         raise CLIError(f"{flag} {p} is not a writable folder ({exc.strerror or exc})") from None
+
+
+def _safe_name(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text)
+
+
+def tensorboard_run_dir(log_dir: str | Path, name: str, resume: bool = False) -> Path:
+    """``log_dir/name_i``, SB3's run folder convention (``i`` = latest + 1, or latest on resume).
+
+    Example:
+        >>> import tempfile
+        >>> log = Path(tempfile.mkdtemp())
+        >>> tensorboard_run_dir(log, "SMILe").name
+        'SMILe_1'
+        >>> (log / "SMILe_1").mkdir(); tensorboard_run_dir(log, "SMILe").name
+        'SMILe_2'
+        >>> tensorboard_run_dir(log, "SMILe", resume=True).name  # continues the latest run
+        'SMILe_1'
+    """
+    from stable_baselines3.common.utils import get_latest_run_id
+
+    latest = get_latest_run_id(str(log_dir), name)
+    return Path(log_dir) / f"{name}_{latest if resume and latest > 0 else latest + 1}"
 
 
 # --- develop ---------------------------------------------------------------------------------
@@ -169,18 +193,24 @@ def _run_develop(args: argparse.Namespace) -> int:
     ckpt = out / "checkpoint.zip"
     if args.resume and ckpt.exists():
         agent = SMILe.resume(ckpt, env, **kwargs)
+        resumed = True
         _check_resume(agent, args, ckpt)
         print(f"resuming from {ckpt} with {len(agent.options)} skills")
     else:
         if ckpt.exists() and not args.resume:
             raise CLIError(f"{ckpt} exists: pass --resume to continue it, or choose another --out")
+        resumed = False
         seed = 0 if args.seed is None else args.seed
         agent = SMILe(env, seed=seed, checkpoint_dir=out, **kwargs)
     callbacks = []
     if args.tensorboard is not None:
         from smile_sb3.callbacks import TensorBoardDevelopmentCallback
 
-        callbacks.append(TensorBoardDevelopmentCallback(args.tensorboard))
+        run = tensorboard_run_dir(
+            args.tensorboard, f"SMILe_{_safe_name(args.env)}_s{agent.seed}", resume=resumed
+        )
+        callbacks.append(TensorBoardDevelopmentCallback(run))
+        print(f"TensorBoard run: {run}")
     try:
         options = agent.develop(args.skills, callback=callbacks, progress_bar=not args.no_progress)
     except KeyboardInterrupt:

@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import argparse
 import ast
-import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -329,7 +328,9 @@ def _evaluate(model: Any, env: Any, episodes: int, seed: int | None, masked: boo
 
 
 def _run_name(algo: str, env_id: str, seed: int | None, has_options: bool) -> str:
-    env = re.sub(r"[^A-Za-z0-9_.-]+", "_", env_id)
+    from smile_sb3.cli import _safe_name
+
+    env = _safe_name(env_id)
     return f"{algo}{'_options' if has_options else ''}_{env}_s{seed}"
 
 

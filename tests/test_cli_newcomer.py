@@ -300,3 +300,21 @@ def test_local_interest_choices_in_help(capsys: pytest.CaptureFixture[str]) -> N
     assert exc.value.code == 2
     last = capsys.readouterr().err.strip().splitlines()[-1]
     assert last.startswith("smile-sb3 develop: error: argument --local-interest: invalid choice")
+
+
+# --- item 10: develop --tensorboard DIR writes runs into DIR/NAME_i, like SB3 -----------------
+def test_develop_tensorboard_runs_side_by_side(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    tb = tmp_path / "tb"
+    for i in (1, 2):
+        out = tmp_path / f"dev{i}"
+        rc = main(["develop", "--env", "FrozenLake-v1", "--skills", "1", "--babbling-episodes",
+                   "2", "--acquisition-episodes", "5", "--no-progress", "--out", str(out),
+                   "--tensorboard", str(tb)])
+        assert rc == 0
+        assert f"TensorBoard run: {tb / f'SMILe_FrozenLake-v1_s0_{i}'}" in capsys.readouterr().out
+    assert sorted(p.name for p in tb.iterdir()) == ["SMILe_FrozenLake-v1_s0_1",
+                                                     "SMILe_FrozenLake-v1_s0_2"]
+    for run in tb.iterdir():
+        assert any(f.name.startswith("events.out.tfevents") for f in run.iterdir())
