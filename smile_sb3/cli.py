@@ -169,7 +169,7 @@ def _check_resume(agent: Any, args: argparse.Namespace, ckpt: Path) -> None:
 
 
 def _run_develop(args: argparse.Namespace) -> int:
-    from smile_sb3.plotting import grid_layout, plot_interest_map
+    from smile_sb3.plotting import grid_layout, plot_interest_maps
     from smile_sb3.smile import SMILe
 
     out = Path(args.out)
@@ -234,16 +234,13 @@ def _run_develop(args: argparse.Namespace) -> int:
     atomic_write_bytes(out / "records.json", json.dumps(records, indent=1).encode())
     print(f"{len(options)} skills, subgoals {options.subgoals}")
     print(f"wrote {path} and {out / 'records.json'}")
-    if grid_layout(env) is not None and agent.records:
-        last = next((r for r in reversed(agent.records) if r.interest), None)
-        first = agent.records[0]
+    if grid_layout(env) is not None and any(r.interest for r in agent.records):
         png = out / "interest_map.png"
-        plot_interest_map(
+        plot_interest_maps(
             env,
-            first.interest if first.interest else last.interest,  # type: ignore[union-attr]
-            options.subgoals,
+            agent.records,
             png,
-            title=f"{args.env}: interest (iteration 1) and subgoals",
+            title=f"{args.env}: interest I per iteration (as numbered in records.json)",
         )
         print(f"wrote {png}")
     return 0

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["grid_layout", "grid_values", "plot_interest_map"]
+__all__ = ["grid_layout", "grid_values", "plot_interest_map", "plot_interest_maps"]
 
 
 def grid_layout(env: Any) -> tuple[tuple[int, int], list[tuple[int, int]]] | None:
@@ -65,7 +65,10 @@ def plot_interest_map(
     path: str | os.PathLike[str] | None = None,
     title: str = "SMILe interest",
 ) -> Any:
-    """Draw ``interest`` on the env's grid with the subgoals marked (numbered in order).
+    """Draw ``interest`` on the env's grid with the subgoals marked.
+
+    Subgoal ``k`` of ``subgoals`` is labelled ``k``: the iteration that chose it and the index
+    of its option (the numbering of ``records.json``).
 
     Returns the matplotlib figure; saves a PNG when ``path`` is given.
 
@@ -78,26 +81,111 @@ def plot_interest_map(
         >>> len(fig.axes)  # the map and its colour bar
         2
     """
-    import matplotlib
     from matplotlib.figure import Figure  # no pyplot: never touches the user's backend
 
-    layout = grid_layout(env)
-    if layout is None:
-        raise ValueError(f"{env} is not a grid world: no interest map can be drawn")
-    img = grid_values(layout, interest)
+    layout = _layout(env)
     fig = Figure(figsize=(5, 5 * layout[0][0] / max(layout[0][1], 1) + 0.6))
-    ax = fig.subplots()
-    cmap = matplotlib.colormaps["viridis"].with_extremes(bad="#303030")
-    im = ax.imshow(np.ma.masked_invalid(img), cmap=cmap, interpolation="nearest")
-    fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04, label="I(s)")
-    for k, s in enumerate(subgoals):
-        r, c = layout[1][s]
-        ax.plot(c, r, marker="*", color="red", markersize=16, markeredgecolor="white")
-        ax.annotate(str(k + 1), (c, r), color="white", ha="center", va="center", fontsize=7)
-    ax.set_title(title, fontsize=9)
-    ax.set_xticks([])
-    ax.set_yticks([])
+    _panel(fig, fig.subplots(), layout, interest, list(enumerate(subgoals)), None, title)
     fig.tight_layout()
     if path is not None:
         fig.savefig(path, dpi=120)
     return fig
+
+
+def plot_interest_maps(
+    env: Any,
+    records: Sequence[Any],
+    path: str | os.PathLike[str] | None = None,
+    title: str = "SMILe interest",
+    columns: int = 4,
+) -> Any:
+    """One panel per development iteration: the interest ``I`` after each new skill.
+
+    Panel ``k`` is titled ``iteration k`` (``record.iteration``, as in ``records.json``) and
+    marks the subgoals known before it (labelled by the iteration that chose them) and, ringed,
+    the subgoal chosen in iteration ``k``: the boredom effect (interest falls where skills
+    already lead) shows from panel to panel. Records without interest are left out.
+
+    Args:
+        env: a grid world (see :func:`grid_layout`).
+        records: :class:`~smile_sb3.smile.IterationRecord` objects (or their dicts).
+        path: where to save a PNG, or ``None``.
+        title: the figure's title.
+        columns: panels per row.
+
+    Returns:
+        The matplotlib figure.
+
+    Raises:
+        ValueError: the env is not a grid world, or no record has an interest.
+
+    Example:
+        >>> import gymnasium as gym
+        >>> from smile_sb3.smile import IterationRecord
+        >>> recs = [IterationRecord(iteration=0, interest=list(range(16)), subgoal=15),
+        ...         IterationRecord(iteration=1, interest=[1.0] * 16, subgoal=3)]
+        >>> fig = plot_interest_maps(gym.make("FrozenLake-v1"), recs)
+        >>> [ax.get_title() for ax in fig.axes if ax.get_title()]
+        ['iteration 0: subgoal 15', 'iteration 1: subgoal 3']
+    """
+    from matplotlib.figure import Figure
+
+    layout = _layout(env)
+    rows = [r if isinstance(r, dict) else r.to_dict() for r in records]
+    drawn = [r for r in rows if r.get("interest")]
+    if not drawn:
+        raise ValueError("no record has an interest to draw")
+    ncols = max(1, min(int(columns), len(drawn)))
+    nrows = -(-len(drawn) // ncols)
+    aspect = layout[0][0] / max(layout[0][1], 1)
+    fig = Figure(figsize=(3.6 * ncols, 3.6 * aspect * nrows + 0.8))
+    axes = np.atleast_1d(fig.subplots(nrows, ncols)).ravel()
+    earlier = [(int(r["iteration"]), r.get("subgoal")) for r in rows]
+    for ax, rec in zip(axes, drawn):
+        k = int(rec["iteration"])
+        known = [(i, g) for i, g in earlier if i < k and g is not None]
+        sub = rec.get("subgoal")
+        head = f"iteration {k}: " + (f"subgoal {sub}" if sub is not None else "no subgoal")
+        _panel(fig, ax, layout, rec["interest"], known, sub, head)
+    for ax in axes[len(drawn) :]:
+        ax.set_axis_off()
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=110)
+    return fig
+
+
+def _layout(env: Any) -> tuple[tuple[int, int], list[tuple[int, int]]]:
+    layout = grid_layout(env)
+    if layout is None:
+        raise ValueError(f"{env} is not a grid world: no interest map can be drawn")
+    return layout
+
+
+def _panel(
+    fig: Any,
+    ax: Any,
+    layout: tuple[tuple[int, int], list[tuple[int, int]]],
+    interest: Sequence[float | None],
+    subgoals: Sequence[tuple[int, int]],
+    new_subgoal: int | None,
+    title: str,
+) -> None:
+    """Draw one interest map on ``ax``: ``subgoals`` as ``(label, state)`` stars."""
+    import matplotlib
+
+    cmap = matplotlib.colormaps["viridis"].with_extremes(bad="#303030")
+    img = grid_values(layout, interest)
+    im = ax.imshow(np.ma.masked_invalid(img), cmap=cmap, interpolation="nearest")
+    fig.colorbar(im, ax=ax, fraction=0.046, pad=0.04, label="I(s)")
+    for label, s in subgoals:
+        r, c = layout[1][s]
+        ax.plot(c, r, marker="*", color="red", markersize=16, markeredgecolor="white")
+        ax.annotate(str(label), (c, r), color="white", ha="center", va="center", fontsize=7)
+    if new_subgoal is not None:
+        r, c = layout[1][new_subgoal]
+        ax.plot(c, r, marker="o", markersize=14, markerfacecolor="none", color="red", mew=2)
+    ax.set_title(title, fontsize=9)
+    ax.set_xticks([])
+    ax.set_yticks([])

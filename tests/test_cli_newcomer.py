@@ -318,3 +318,34 @@ def test_develop_tensorboard_runs_side_by_side(
                                                      "SMILe_FrozenLake-v1_s0_2"]
     for run in tb.iterdir():
         assert any(f.name.startswith("events.out.tfevents") for f in run.iterdir())
+
+
+# --- item 12: records.json documented; one numbering and one panel per iteration ------------
+def test_readme_documents_every_records_json_key() -> None:
+    import dataclasses
+
+    from smile_sb3.smile import IterationRecord
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    section = readme.split("### `records.json`", 1)[1].split("\n## ", 1)[0]
+    for key in ["env", "seed", "config", "subgoals", "records"] + [
+        f.name for f in dataclasses.fields(IterationRecord)
+    ]:
+        assert f"`{key}`" in section, key
+    assert "`null`" in section and "known subgoals" in section
+
+
+def test_interest_map_has_one_panel_per_iteration(tmp_path: Path) -> None:
+    import gymnasium as gym
+
+    from smile_sb3 import SMILe
+    from smile_sb3.plotting import plot_interest_maps
+
+    env = gym.make("FrozenLake-v1")
+    agent = SMILe(env, seed=4, babbling_episodes=10, acquisition_episodes=5)
+    agent.develop(2)
+    assert [r.iteration for r in agent.records] == [0, 1]
+    fig = plot_interest_maps(env, agent.records, tmp_path / "map.png")
+    titles = [ax.get_title() for ax in fig.axes if ax.get_title()]
+    assert titles == [f"iteration {r.iteration}: subgoal {r.subgoal}" for r in agent.records]
+    assert (tmp_path / "map.png").read_bytes()[:4] == b"\x89PNG"
