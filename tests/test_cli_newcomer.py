@@ -349,3 +349,27 @@ def test_interest_map_has_one_panel_per_iteration(tmp_path: Path) -> None:
     titles = [ax.get_title() for ax in fig.axes if ax.get_title()]
     assert titles == [f"iteration {r.iteration}: subgoal {r.subgoal}" for r in agent.records]
     assert (tmp_path / "map.png").read_bytes()[:4] == b"\x89PNG"
+
+
+# --- item 13: reproduce four-room --seeds 1 develops 1 SMILe run, and says so -----------------
+def test_density_runs_default_to_the_seeds(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from smile_sb3.experiments import four_room
+
+    seen: list[four_room.FourRoomConfig] = []
+
+    def fake_run(cfg: four_room.FourRoomConfig) -> dict[str, object]:
+        seen.append(cfg)
+        raise KeyboardInterrupt  # stop before any work
+
+    monkeypatch.setattr(four_room, "run", fake_run)
+    assert main(["reproduce", "four-room", "--seeds", "1", "--goals", "7"]) == 130
+    out = capsys.readouterr().out
+    assert seen[0].density_runs == 0
+    assert out.splitlines()[:2] == [
+        "development: 1 SMILe runs (Fig. 3: all 1; options: the first 1) + 1 Random runs",
+        "tasks: 1 seeds x 7 goals x 3 methods = 21 learning runs of 100 episodes",
+    ]
+    main(["reproduce", "four-room", "--seeds", "2", "--density-runs", "100"])
+    assert capsys.readouterr().out.startswith("development: 100 SMILe runs")

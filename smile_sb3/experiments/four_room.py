@@ -122,8 +122,9 @@ class FourRoomConfig:
     """goal distribution: 'nonstart' (uniform over free cells other than the start) or 'all'"""
     skills: int = 4
     """options per set (the paper: 4)"""
-    density_runs: int = 100
-    """SMILe development runs drawn in Fig. 3 (the first `seeds` of them give the options)"""
+    density_runs: int = 0
+    """SMILe development runs drawn in Fig. 3 (0: as many as --seeds; the paper's figure and
+    benchmarks/results: 100); the first `seeds` of them give the options"""
     map: str = "13x13"
     """Four-Room map: '13x13' (Sutton, Precup & Singh 1999), '10x10' or an ASCII map"""
     failure_prob: float = 0.3
@@ -164,12 +165,12 @@ class FourRoomConfig:
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first bad field."""
-        pos = ("goals", "seeds", "episodes", "skills", "density_runs", "dev_episode_steps")
+        pos = ("goals", "seeds", "episodes", "skills", "dev_episode_steps")
         for name in pos:
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
-        for name in ("seed", "step_cap", "max_option_steps"):
+        for name in ("seed", "step_cap", "max_option_steps", "density_runs"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
@@ -751,8 +752,28 @@ def add_cli(subparsers: Any) -> None:
     p.set_defaults(func=_run_cli)
 
 
+def phase_runs(cfg: FourRoomConfig) -> str:
+    """How many runs each phase of :func:`run` does, as the CLI prints it.
+
+    Example:
+        >>> print(phase_runs(FourRoomConfig(goals=10, seeds=2)))
+        development: 2 SMILe runs (Fig. 3: all 2; options: the first 2) + 2 Random runs
+        tasks: 2 seeds x 10 goals x 3 methods = 60 learning runs of 100 episodes
+    """
+    n_smile = max(cfg.seeds, cfg.density_runs)
+    n_tasks = cfg.seeds * cfg.goals * len(METHODS)
+    return (
+        f"development: {n_smile} SMILe runs (Fig. 3: all {n_smile}; options: the first "
+        f"{cfg.seeds}) + {cfg.seeds} Random runs\n"
+        f"tasks: {cfg.seeds} seeds x {cfg.goals} goals x {len(METHODS)} methods = {n_tasks} "
+        f"learning runs of {cfg.episodes} episodes"
+    )
+
+
 def _run_cli(args: Any) -> int:
     cfg = dataclass_from_args(FourRoomConfig, args)
+    cfg.validate()
+    print(phase_runs(cfg), flush=True)
     results = run(cfg)
     print(format_table(results), end="")
     t = results["timing"]
