@@ -13,7 +13,12 @@
   ``SMILE_SB3_OPTIONS``, read by :func:`options_wrapper`, the ``env_wrapper`` of our YAML
   files. With options, rl-zoo3's periodic evaluation is switched off unless ``--eval-freq``
   is given: its ``EvalCallback`` calls ``model.predict`` without action masks, so it could
-  choose an option outside its initiation set.
+  choose an option outside its initiation set;
+- with ``--options``, adding :class:`~smile_sb3.callbacks.OptionStatsCallback` (rl-zoo3's
+  ``callback`` hyperparameter), so that the TensorBoard run has the ``options/*`` scalars,
+  unless ``--hyperparams callback:...`` is given;
+- passing ``--seed 0`` when no ``--seed`` is given (rl-zoo3 alone draws a random seed), so
+  that the same command gives the same run, like the other ``smile-sb3`` commands.
 
 Example::
 
@@ -40,6 +45,7 @@ __all__ = [
     "main",
     "options_wrapper",
     "register_algos",
+    "zoo_arguments",
 ]
 
 OPTIONS_ENV_VAR = "SMILE_SB3_OPTIONS"
@@ -50,6 +56,18 @@ _USAGE = (
     "usage: python -m smile_sb3.zoo train --algo ALGO --env ENV [--options FILE] "
     "[rl-zoo3 train arguments]"
 )
+_OPTIONS_HELP = """
+smile_sb3.zoo adds to rl-zoo3's train:
+  --options FILE        SMILe options file (from `smile-sb3 develop`) added as macro-actions by
+                        the env_wrapper smile_sb3.zoo.options_wrapper of our hyperparameter
+                        files; also adds smile_sb3.callbacks.OptionStatsCallback (options/*
+                        TensorBoard scalars) and, unless --eval-freq is given, --eval-freq -1
+                        (rl-zoo3's evaluation does not mask options)
+  --seed SEED           defaults to 0 here (rl-zoo3 alone draws a random seed)
+  --conf-file FILE      defaults to smile_sb3/hyperparams/ALGO.yml where it exists
+                        (smdp_dqn, dqn, ppo, ppo_mask)
+"""
+_OPTION_STATS = "smile_sb3.callbacks.OptionStatsCallback"
 
 
 def options_wrapper(
@@ -172,6 +190,43 @@ def _value(args: Sequence[str], *names: str) -> str | None:
     return None
 
 
+def zoo_arguments(argv: Sequence[str]) -> tuple[list[str], str | None] | str:
+    """``rl_zoo3.train``'s arguments for ``python -m smile_sb3.zoo ARGV``, and the options file.
+
+    Args:
+        argv: ``["train", ...]`` as given to :func:`main`.
+
+    Returns:
+        ``(arguments, options)``, or an error message.
+
+    Example:
+        >>> args, options = zoo_arguments(["train", "--algo", "dqn", "--env", "CartPole-v1"])
+        >>> args[args.index("--seed") + 1], options
+        ('0', None)
+    """
+    args = list(argv[1:])
+    options = _pop_option(args, "--options")
+    if options is not None and not Path(options).exists() and not Path(options + ".zip").exists():
+        return f"options file not found: {options}"
+    algo = _value(args, "--algo") or "ppo"
+    if not _has(args, "--conf-file", "-conf"):
+        conf = hyperparams_path(algo)
+        if conf is not None:
+            args += ["--conf-file", str(conf)]
+    if not _has(args, "--seed"):
+        args += ["--seed", "0"]
+    if options is not None:
+        if not _has(args, "--eval-freq"):
+            args += ["--eval-freq", "-1"]
+        callback = f"callback:{_OPTION_STATS!r}"
+        if not _has(args, "--hyperparams", "-params"):
+            args += ["--hyperparams", callback]
+        elif not any(a.startswith("callback:") for a in args):
+            at = next(i for i, a in enumerate(args) if a in ("--hyperparams", "-params"))
+            args.insert(at + 1, callback)
+    return args, options
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``rl_zoo3.train`` with this package's algorithms, envs and hyperparameters.
 
@@ -192,27 +247,42 @@ def main(argv: Sequence[str] | None = None) -> int:
         (0, ['smile_sb3-FourRoom-v0.zip'])
         >>> main(["enjoy"])  # only "train" is a sub-command (the usage goes to stderr)
         2
+        >>> main(["--help"])  # doctest: +ELLIPSIS
+        usage: python -m smile_sb3.zoo train --algo ALGO --env ENV [--options FILE] ...
+        0
     """
     args = list(sys.argv[1:] if argv is None else argv)
+    if args and args[0] in ("-h", "--help"):
+        print(_USAGE)
+        print(
+            "\nrl-zoo3's trainer with SMDPDQN (smdp_dqn) and MaskablePPO (ppo_mask) registered, "
+            "this package's envs and hyperparameter files; see `python -m smile_sb3.zoo train "
+            "--help` for every argument."
+        )
+        print(_OPTIONS_HELP, end="")
+        return 0
     if not args or args[0] != "train":
         print(_USAGE, file=sys.stderr)
         print("smile_sb3.zoo: error: the only sub-command is 'train'", file=sys.stderr)
         return 2
-    args = args[1:]
     register_algos()
     from rl_zoo3.train import train as zoo_train
 
-    options = _pop_option(args, "--options")
-    if options is not None and not Path(options).exists() and not Path(options + ".zip").exists():
-        print(f"smile_sb3.zoo: error: options file not found: {options}", file=sys.stderr)
+    if _has(args, "-h", "--help"):
+        sys.argv, old_argv = ["python -m smile_sb3.zoo train", "--help"], sys.argv
+        try:
+            zoo_train()
+        except SystemExit:
+            pass
+        finally:
+            sys.argv = old_argv
+        print(_OPTIONS_HELP, end="")
+        return 0
+    prepared = zoo_arguments(args)
+    if isinstance(prepared, str):
+        print(f"smile_sb3.zoo: error: {prepared}", file=sys.stderr)
         return 2
-    algo = _value(args, "--algo") or "ppo"
-    if not _has(args, "--conf-file", "-conf"):
-        conf = hyperparams_path(algo)
-        if conf is not None:
-            args += ["--conf-file", str(conf)]
-    if options is not None and not _has(args, "--eval-freq"):
-        args += ["--eval-freq", "-1"]
+    args, options = prepared
     old_argv = sys.argv
     old_env = os.environ.get(OPTIONS_ENV_VAR)
     try:

@@ -373,3 +373,51 @@ def test_density_runs_default_to_the_seeds(
     ]
     main(["reproduce", "four-room", "--seeds", "2", "--density-runs", "100"])
     assert capsys.readouterr().out.startswith("development: 100 SMILe runs")
+
+
+# --- item 8: python -m smile_sb3.zoo ---------------------------------------------------------
+def test_zoo_help_exits_0_and_names_options(capsys: pytest.CaptureFixture[str]) -> None:
+    from smile_sb3 import zoo
+
+    assert zoo.main(["--help"]) == 0
+    assert "--options FILE" in capsys.readouterr().out
+    assert zoo.main(["train", "--help"]) == 0
+    out = capsys.readouterr().out
+    assert "--conf-file" in out  # rl-zoo3's own help ...
+    assert "--options FILE" in out and "defaults to 0 here" in out  # ... and ours
+
+
+def test_zoo_arguments_seed_and_option_stats(options_file: Path) -> None:
+    from smile_sb3.zoo import zoo_arguments
+
+    base = ["train", "--algo", "smdp_dqn", "--env", FR]
+    args, options = zoo_arguments(base)  # type: ignore[misc]
+    assert options is None and args[args.index("--seed") + 1] == "0"
+    assert not any(a.startswith("callback:") for a in args)  # no options: no option stats
+    args, _ = zoo_arguments([*base, "--seed", "7"])  # type: ignore[misc]
+    assert args.count("--seed") == 1 and args[args.index("--seed") + 1] == "7"
+    args, options = zoo_arguments(  # type: ignore[misc]
+        [*base, "--options", str(options_file), "-params", "learning_starts:50"]
+    )
+    assert options == str(options_file) and args.count("-params") == 1
+    at = args.index("-params")
+    assert args[at + 1 : at + 3] == [
+        "callback:'smile_sb3.callbacks.OptionStatsCallback'",
+        "learning_starts:50",
+    ]
+
+
+def test_zoo_tensorboard_has_option_scalars(options_file: Path, tmp_path: Path) -> None:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    from smile_sb3 import zoo
+
+    tb = tmp_path / "tb"
+    args = ["train", "--algo", "smdp_dqn", "--env", FR, "-n", "200", "-f", str(tmp_path / "f")]
+    args += ["-tb", str(tb), "--options", str(options_file), "-params", "learning_starts:50"]
+    assert zoo.main(args) == 0
+    events = sorted(tb.rglob("events.out.tfevents*"))
+    assert events, "no TensorBoard run"
+    acc = EventAccumulator(str(events[0].parent))
+    acc.Reload()
+    assert "options/primitive_steps" in acc.Tags()["scalars"]
