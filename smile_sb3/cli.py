@@ -10,84 +10,28 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
-import re
 import sys
-import tempfile
 import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from smile_sb3._cli_common import (  # CLIError, make_env, ...: also importable from here
+    DEFAULT_ENV,
+    CLIError,
+    _nonneg_int,
+    _positive_int,
+    _safe_name,
+    check_writable_dir,
+    make_env,
+)
+
 __all__ = ["build_parser", "main"]
 
-DEFAULT_ENV = "smile_sb3/FourRoom-v0"
 _REPRODUCE_MODULES = ("smile_sb3.experiments.four_room", "smile_sb3.experiments.playworld")
 _TOP_MODULES = ("smile_sb3.train",)
 LOCAL_INTEREST_CHOICES = ("smile", "entropy", "controllability")
 """The built-in measures of ``smile_sb3.interest.LOCAL_INTEREST`` (``--local-interest``)."""
-
-
-class CLIError(Exception):
-    """A user error: printed as one line, exit status 2."""
-
-
-def _int_at_least(low: int, what: str) -> Any:
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            v = low - 1
-        if v < low:
-            raise argparse.ArgumentTypeError(f"expected {what}, got {text!r}")
-        return v
-
-    return parse
-
-
-_positive_int = _int_at_least(1, "a positive integer")
-_nonneg_int = _int_at_least(0, "an integer >= 0")
-
-
-def make_env(env_id: str, **kwargs: Any) -> Any:
-    """``gym.make(env_id)`` with this package's envs registered and a one-line error."""
-    import gymnasium as gym
-
-    import smile_sb3  # noqa: F401  (registers the envs)
-
-    try:
-        return gym.make(env_id, **kwargs)
-    except gym.error.Error as exc:
-        raise CLIError(f"cannot make env {env_id!r}: {exc}") from exc
-
-
-def check_writable_dir(path: str | Path, flag: str) -> None:
-    """Make the folder ``path`` (with parents) and check it takes files; else a ``CLIError``.
-
-    Called before any work, so that a bad ``--out`` fails at once rather than after the work.
-
-    Example:
-        >>> import tempfile
-        >>> folder = Path(tempfile.mkdtemp())
-        >>> check_writable_dir(folder / "new", "--out")
-        >>> (folder / "file").write_text("x") and None
-        >>> check_writable_dir(folder / "file", "--out")  # doctest: +ELLIPSIS
-        Traceback (most recent call last):
-        ...
-        smile_sb3.cli.CLIError: --out .../file is a file, not a folder: choose a folder
-    """
-    p = Path(path)
-    if p.exists() and not p.is_dir():
-        raise CLIError(f"{flag} {p} is a file, not a folder: choose a folder")
-    try:
-        p.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=p):
-            pass
-    except OSError as exc:
-        raise CLIError(f"{flag} {p} is not a writable folder ({exc.strerror or exc})") from None
-
-
-def _safe_name(text: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text)
 
 
 def tensorboard_run_dir(log_dir: str | Path, name: str, resume: bool = False) -> Path:
@@ -187,7 +131,7 @@ def _run_develop(args: argparse.Namespace) -> int:
         if v is not None
     }
     if args.learner == "dqn":
-        from smile_sb3.smdp_dqn import DQNSkillLearner
+        from smile_sb3.skills import DQNSkillLearner
 
         kwargs["skill_learner"] = DQNSkillLearner(total_timesteps=args.dqn_timesteps)
     ckpt = out / "checkpoint.zip"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import hashlib
+import importlib
 import io
 import json
 import os
@@ -18,7 +19,16 @@ import numpy as np
 
 from smile_sb3.spaces import StateIndexer
 
-__all__ = ["Option", "OptionSet", "OptionsFileError", "atomic_write_bytes", "resolve_path"]
+__all__ = [
+    "Option",
+    "OptionSet",
+    "OptionsFileError",
+    "atomic_write_bytes",
+    "declare_option_kind",
+    "option_kind",
+    "register_option_kind",
+    "resolve_path",
+]
 
 FORMAT_NAME = "smile-sb3-options"
 FORMAT_VERSION = 1
@@ -264,12 +274,96 @@ class Option:
 
 
 _OPTION_KINDS: dict[str, type[Option]] = {"tabular": Option}
+"""The registry of option kinds: ``Option.kind`` -> class. A kind registers itself where it is
+defined (this module imports none of them); importing ``smile_sb3`` registers the built-in ones."""
+_KIND_MODULES: dict[str, str] = {}
+"""Kinds declared by name (:func:`declare_option_kind`): the module whose import registers it."""
+
+
+def declare_option_kind(kind: str, module: str) -> None:
+    """Declare that importing ``module`` registers the option kind ``kind``.
+
+    For kinds whose module is costly to import (e.g. it loads torch): the first file holding
+    such options imports ``module``, which registers the kind. The declaring package names the
+    module; this one imports only what it is told to.
+
+    Example:
+        >>> declare_option_kind("network", "smile_sb3.skills.dqn")  # what smile_sb3.skills does
+    """
+    if not isinstance(kind, str) or not kind or not isinstance(module, str) or not module:
+        raise TypeError(f"kind and module must be non-empty strs, got {kind!r}, {module!r}")
+    _KIND_MODULES[kind] = module
 
 
 def register_option_kind(cls: type[Option]) -> type[Option]:
-    """Register an :class:`Option` subclass so that option files can store and load it."""
-    _OPTION_KINDS[cls.kind] = cls
+    """Register an :class:`Option` subclass so that option files can store and load it.
+
+    Use it as a class decorator where the subclass is defined; a file holding options of that
+    kind loads once the defining module has been imported.
+
+    Raises:
+        TypeError: if ``cls`` is not an ``Option`` subclass with a string ``kind``.
+        ValueError: if another class already registered that ``kind``.
+
+    Example:
+        >>> @register_option_kind
+        ... class MyOption(Option):
+        ...     kind = "my-option-kind"
+        >>> option_kind("my-option-kind") is MyOption
+        True
+    """
+    if not (isinstance(cls, type) and issubclass(cls, Option)):
+        raise TypeError(f"register_option_kind needs an Option subclass, got {cls!r}")
+    kind = getattr(cls, "kind", None)
+    if not isinstance(kind, str) or not kind:
+        raise TypeError(f"{cls.__qualname__}.kind must be a non-empty str, got {kind!r}")
+    known = _OPTION_KINDS.get(kind)
+    if known is not None and _class_name(known) != _class_name(cls):
+        raise ValueError(
+            f"option kind {kind!r} is already registered by {_class_name(known)}; give "
+            f"{_class_name(cls)} another kind"
+        )
+    _OPTION_KINDS[kind] = cls
     return cls
+
+
+def option_kind(kind: str, source: str = "options") -> type[Option]:
+    """The class registered for ``kind``; an :class:`OptionsFileError` saying what to import.
+
+    A kind declared with :func:`declare_option_kind` is registered by importing its module.
+
+    Example:
+        >>> option_kind("tabular") is Option
+        True
+    """
+    cls = _OPTION_KINDS.get(kind)
+    if cls is not None:
+        return cls
+    module = _KIND_MODULES.get(kind)
+    if module is None:
+        raise OptionsFileError(
+            f"{source}: unknown option kind {kind!r} (known: {', '.join(sorted(_OPTION_KINDS))}): "
+            "import the module that defines it (it registers the kind with "
+            "smile_sb3.options.register_option_kind) before loading"
+        )
+    try:
+        importlib.import_module(module)  # the declared module registers the kind
+    except ImportError as exc:
+        raise OptionsFileError(
+            f"{source}: option kind {kind!r} is defined in {module}, which failed to import "
+            f"({exc}): install what it needs"
+        ) from exc
+    cls = _OPTION_KINDS.get(kind)
+    if cls is None:
+        raise OptionsFileError(
+            f"{source}: option kind {kind!r} is declared to be defined in {module}, but importing "
+            f"it did not register the kind: import the module that defines it before loading"
+        )
+    return cls
+
+
+def _class_name(cls: type) -> str:
+    return f"{cls.__module__}.{cls.__qualname__}"
 
 
 class OptionSet:
@@ -440,12 +534,8 @@ class OptionSet:
                         if hashlib.sha256(blob).hexdigest() != digest:
                             raise OptionsFileError(f"{source}: option {i} {name} checksum mismatch")
                         blobs[name] = blob
-                    kind = meta.get("kind", "tabular")
-                    if kind not in _OPTION_KINDS:
-                        _import_option_kinds()
-                    if kind not in _OPTION_KINDS:
-                        raise OptionsFileError(f"{source}: unknown option kind {kind!r}")
-                    opt = _OPTION_KINDS[kind]._from_payload(meta, blobs)
+                    kind_cls = option_kind(meta.get("kind", "tabular"), source)
+                    opt = kind_cls._from_payload(meta, blobs)
                     if "termination.npy" in blobs:
                         opt.set_termination(
                             np.load(io.BytesIO(blobs["termination.npy"]), allow_pickle=False)
@@ -521,11 +611,3 @@ def _primitive_count(env: gym.Env[Any, Any]) -> int:
             "discretise its actions first"
         )
     return int(space.n)
-
-
-def _import_option_kinds() -> None:
-    """Import the modules that register extra option kinds (e.g. network options)."""
-    try:
-        import smile_sb3.smdp_dqn  # noqa: F401
-    except ImportError:  # pragma: no cover - optional
-        pass

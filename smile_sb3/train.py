@@ -105,7 +105,7 @@ class TrainResult:
 
 
 def _cli_error(message: str) -> Exception:
-    from smile_sb3.cli import CLIError
+    from smile_sb3._cli_common import CLIError
 
     return CLIError(message)
 
@@ -149,7 +149,7 @@ def make_train_env(
     """
     from stable_baselines3.common.monitor import Monitor
 
-    from smile_sb3.cli import make_env
+    from smile_sb3._cli_common import make_env
     from smile_sb3.options import OptionSet
     from smile_sb3.spaces import StateIndexer
     from smile_sb3.wrappers.options_wrapper import OptionsWrapper
@@ -328,7 +328,7 @@ def _evaluate(model: Any, env: Any, episodes: int, seed: int | None, masked: boo
 
 
 def _run_name(algo: str, env_id: str, seed: int | None, has_options: bool) -> str:
-    from smile_sb3.cli import _safe_name
+    from smile_sb3._cli_common import _safe_name
 
     env = _safe_name(env_id)
     return f"{algo}{'_options' if has_options else ''}_{env}_s{seed}"
@@ -494,7 +494,7 @@ def add_cli(subparsers: Any) -> None:
         q on FrozenLake-v1: 200 decisions, 200 primitive steps, ... episodes, mean extrinsic ...
         0
     """
-    from smile_sb3.cli import DEFAULT_ENV, _nonneg_int, _positive_int
+    from smile_sb3._cli_common import DEFAULT_ENV, _nonneg_int, _positive_int
 
     p = subparsers.add_parser(
         "train",
@@ -545,8 +545,8 @@ def add_cli(subparsers: Any) -> None:
 def _run_train(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from smile_sb3.cli import check_writable_dir
-    from smile_sb3.wrappers.options_wrapper import check_gamma
+    from smile_sb3._cli_common import check_writable_dir
+    from smile_sb3._validation import check_gamma
 
     check_gamma(args.gamma)
     if args.save is not None:
