@@ -8,9 +8,12 @@ command line module that imports them.
 from __future__ import annotations
 
 import argparse
+import re
+import tempfile
+from pathlib import Path
 from typing import Any
 
-__all__ = ["DEFAULT_ENV", "CLIError", "make_env"]
+__all__ = ["DEFAULT_ENV", "CLIError", "check_writable_dir", "make_env"]
 
 DEFAULT_ENV = "smile_sb3/FourRoom-v0"
 
@@ -46,3 +49,33 @@ def make_env(env_id: str, **kwargs: Any) -> Any:
         return gym.make(env_id, **kwargs)
     except gym.error.Error as exc:
         raise CLIError(f"cannot make env {env_id!r}: {exc}") from exc
+
+
+def check_writable_dir(path: str | Path, flag: str) -> None:
+    """Make the folder ``path`` (with parents) and check it takes files; else a ``CLIError``.
+
+    Called before any work, so that a bad ``--out`` fails at once rather than after the work.
+
+    Example:
+        >>> import tempfile
+        >>> folder = Path(tempfile.mkdtemp())
+        >>> check_writable_dir(folder / "new", "--out")
+        >>> (folder / "file").write_text("x") and None
+        >>> check_writable_dir(folder / "file", "--out")  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        smile_sb3._cli_common.CLIError: --out .../file is a file, not a folder: choose a folder
+    """
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise CLIError(f"{flag} {p} is a file, not a folder: choose a folder")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=p):
+            pass
+    except OSError as exc:
+        raise CLIError(f"{flag} {p} is not a writable folder ({exc.strerror or exc})") from None
+
+
+def _safe_name(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text)

@@ -11,6 +11,7 @@ import argparse
 import importlib
 import json
 import sys
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -20,6 +21,8 @@ from smile_sb3._cli_common import (  # CLIError, make_env, ...: also importable 
     CLIError,
     _nonneg_int,
     _positive_int,
+    _safe_name,
+    check_writable_dir,
     make_env,
 )
 
@@ -27,6 +30,27 @@ __all__ = ["build_parser", "main"]
 
 _REPRODUCE_MODULES = ("smile_sb3.experiments.four_room", "smile_sb3.experiments.playworld")
 _TOP_MODULES = ("smile_sb3.train",)
+LOCAL_INTEREST_CHOICES = ("smile", "entropy", "controllability")
+"""The built-in measures of ``smile_sb3.interest.LOCAL_INTEREST`` (``--local-interest``)."""
+
+
+def tensorboard_run_dir(log_dir: str | Path, name: str, resume: bool = False) -> Path:
+    """``log_dir/name_i``, SB3's run folder convention (``i`` = latest + 1, or latest on resume).
+
+    Example:
+        >>> import tempfile
+        >>> log = Path(tempfile.mkdtemp())
+        >>> tensorboard_run_dir(log, "SMILe").name
+        'SMILe_1'
+        >>> (log / "SMILe_1").mkdir(); tensorboard_run_dir(log, "SMILe").name
+        'SMILe_2'
+        >>> tensorboard_run_dir(log, "SMILe", resume=True).name  # continues the latest run
+        'SMILe_1'
+    """
+    from stable_baselines3.common.utils import get_latest_run_id
+
+    latest = get_latest_run_id(str(log_dir), name)
+    return Path(log_dir) / f"{name}_{latest if resume and latest > 0 else latest + 1}"
 
 
 # --- develop ---------------------------------------------------------------------------------
@@ -40,7 +64,12 @@ def _add_develop(sub: Any) -> None:
     )
     p.add_argument("--env", default=DEFAULT_ENV, help=f"Gymnasium env id (default {DEFAULT_ENV})")
     p.add_argument("--skills", type=_positive_int, default=4, help="number of skills (default 4)")
-    p.add_argument("--seed", type=_nonneg_int, default=0, help="seed (default 0)")
+    p.add_argument(
+        "--seed",
+        type=_nonneg_int,
+        default=None,
+        help="seed (default 0; with --resume, the checkpoint's, which cannot be changed)",
+    )
     p.add_argument("--out", default="runs/develop", help="output folder (default runs/develop)")
     p.add_argument(
         "--resume", action="store_true", help="continue from OUT/checkpoint.zip if it exists"
@@ -52,7 +81,8 @@ def _add_develop(sub: Any) -> None:
     p.add_argument(
         "--local-interest",
         default=None,
-        help="local interest measure: smile (Eq. 1), entropy, controllability",
+        choices=LOCAL_INTEREST_CHOICES,
+        help="local interest measure: smile (Eq. 1, default), entropy, controllability",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--tensorboard", default=None, metavar="DIR", help="TensorBoard folder")
@@ -68,12 +98,27 @@ def _add_develop(sub: Any) -> None:
     p.set_defaults(func=_run_develop)
 
 
+def _check_resume(agent: Any, args: argparse.Namespace, ckpt: Path) -> None:
+    """Refuse a ``--resume`` whose ``--seed`` or ``--skills`` contradicts the checkpoint."""
+    if args.seed is not None and args.seed != agent.seed:
+        raise CLIError(
+            f"--seed {args.seed} differs from the seed {agent.seed} of {ckpt}: a resumed run "
+            f"keeps its seed (drop --seed, or start afresh in another --out)"
+        )
+    if args.skills < len(agent.options):
+        raise CLIError(
+            f"--skills {args.skills} is below the {len(agent.options)} skills {ckpt} already "
+            f"has: pass --skills {len(agent.options)} or more (its options are kept as they are)"
+        )
+
+
 def _run_develop(args: argparse.Namespace) -> int:
-    from smile_sb3.plotting import grid_layout, plot_interest_map
+    from smile_sb3.plotting import grid_layout, plot_interest_maps
     from smile_sb3.smile import SMILe
 
-    env = make_env(args.env)
     out = Path(args.out)
+    check_writable_dir(out, "--out")
+    env = make_env(args.env)
     kwargs = {
         k: v
         for k, v in {
@@ -92,17 +137,33 @@ def _run_develop(args: argparse.Namespace) -> int:
     ckpt = out / "checkpoint.zip"
     if args.resume and ckpt.exists():
         agent = SMILe.resume(ckpt, env, **kwargs)
+        resumed = True
+        _check_resume(agent, args, ckpt)
         print(f"resuming from {ckpt} with {len(agent.options)} skills")
     else:
         if ckpt.exists() and not args.resume:
             raise CLIError(f"{ckpt} exists: pass --resume to continue it, or choose another --out")
-        agent = SMILe(env, seed=args.seed, checkpoint_dir=out, **kwargs)
+        resumed = False
+        seed = 0 if args.seed is None else args.seed
+        agent = SMILe(env, seed=seed, checkpoint_dir=out, **kwargs)
     callbacks = []
     if args.tensorboard is not None:
         from smile_sb3.callbacks import TensorBoardDevelopmentCallback
 
-        callbacks.append(TensorBoardDevelopmentCallback(args.tensorboard))
-    options = agent.develop(args.skills, callback=callbacks, progress_bar=not args.no_progress)
+        run = tensorboard_run_dir(
+            args.tensorboard, f"SMILe_{_safe_name(args.env)}_s{agent.seed}", resume=resumed
+        )
+        callbacks.append(TensorBoardDevelopmentCallback(run))
+        print(f"TensorBoard run: {run}")
+    try:
+        options = agent.develop(args.skills, callback=callbacks, progress_bar=not args.no_progress)
+    except KeyboardInterrupt:
+        if not ckpt.exists():
+            raise KeyboardInterrupt("interrupted before the first skill: nothing saved") from None
+        raise KeyboardInterrupt(
+            f"interrupted; {ckpt} keeps the skills developed so far: continue with "
+            f"--resume --out {out}"
+        ) from None
     out.mkdir(parents=True, exist_ok=True)
     path = options.save(out / "options")
     from smile_sb3.options import atomic_write_bytes
@@ -117,16 +178,13 @@ def _run_develop(args: argparse.Namespace) -> int:
     atomic_write_bytes(out / "records.json", json.dumps(records, indent=1).encode())
     print(f"{len(options)} skills, subgoals {options.subgoals}")
     print(f"wrote {path} and {out / 'records.json'}")
-    if grid_layout(env) is not None and agent.records:
-        last = next((r for r in reversed(agent.records) if r.visited_interest), None)
-        first = agent.records[0]
+    if grid_layout(env) is not None and any(r.visited_interest for r in agent.records):
         png = out / "interest_map.png"
-        plot_interest_map(
+        plot_interest_maps(
             env,
-            first.interest if first.visited_interest else last.interest,  # type: ignore[union-attr]
-            options.subgoals,
+            agent.records,
             png,
-            title=f"{args.env}: interest (iteration 1) and subgoals",
+            title=f"{args.env}: interest I per iteration (as numbered in records.json)",
         )
         print(f"wrote {png}")
     return 0
@@ -199,6 +257,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     from smile_sb3._lock import OutputLockedError
     from smile_sb3.options import OptionsFileError
 
+    show = warnings.showwarning
+    warnings.showwarning = _one_line_warning
     try:
         with _output_lock(args):
             return int(args.func(args) or 0)
@@ -212,9 +272,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     ) as exc:
         print(f"smile-sb3: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("smile-sb3: interrupted (the last checkpoint is kept)", file=sys.stderr)
+    except KeyboardInterrupt as exc:  # the commands say in the message what was kept
+        print(f"smile-sb3: {exc or 'interrupted'}", file=sys.stderr)
         return 130
+    finally:
+        warnings.showwarning = show
+
+
+def _one_line_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: Any = None,
+    line: str | None = None,
+) -> None:
+    """The CLI's warnings: ``smile-sb3: warning: MESSAGE`` on stderr."""
+    print(f"smile-sb3: warning: {message}", file=sys.stderr)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import argparse
 import ast
-import re
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -122,6 +121,10 @@ class TrainResult:
     """Undiscounted primitive returns of the evaluation episodes (if any)."""
     saved: str | None = None
     """Where the model was saved."""
+    one_hot: bool = False
+    """Whether the observations were one-hot encoded
+    (:class:`~smile_sb3.wrappers.OneHotObservation`: SB3's ``MlpPolicy`` takes no ``Tuple`` /
+    ``Dict`` observations)."""
 
 
 def _cli_error(message: str) -> Exception:
@@ -138,6 +141,11 @@ def make_train_env(
 ) -> tuple[Any, Any]:
     """``OptionsWrapper(Monitor(gym.make(env_id)), options, gamma)`` and the options.
 
+    Without options, an env whose observations SMILe cannot index (e.g. ``CartPole-v1``'s
+    continuous ``Box``) is returned as ``Monitor(gym.make(env_id))``: any env SB3 supports
+    trains without options. With options the observations must be ones SMILe indexes
+    (``Discrete``, ``MultiDiscrete``, ``Tuple`` / ``Dict`` of ``Discrete``, integer ``Box``).
+
     Args:
         env_id: a Gymnasium id (this package's envs are registered).
         options_path: an options file (``smile-sb3 develop`` writes one), or ``None``.
@@ -148,7 +156,9 @@ def make_train_env(
         ``(env, options)``; ``options`` is ``None`` without ``options_path``.
 
     Raises:
-        CLIError: the env cannot be made. FileNotFoundError / OptionsFileError: bad options.
+        CLIError: the env cannot be made, has no ``Discrete`` action space, or has options
+            but observations SMILe cannot index. FileNotFoundError / OptionsFileError: bad
+            options.
 
     Example:
         >>> env, options = make_train_env("FrozenLake-v1", gamma=0.9)
@@ -157,11 +167,14 @@ def make_train_env(
         >>> obs, info = env.reset(seed=0)
         >>> env.step(2)[4]["option_steps"]  # a primitive step
         1
+        >>> make_train_env("CartPole-v1")[0].observation_space.shape  # Monitor(CartPole)
+        (4,)
     """
     from stable_baselines3.common.monitor import Monitor
 
     from smile_sb3._cli_common import make_env
     from smile_sb3.options import OptionSet
+    from smile_sb3.spaces import StateIndexer
     from smile_sb3.wrappers.options_wrapper import OptionsWrapper
 
     base = Monitor(make_env(env_id, **(env_kwargs or {})))
@@ -170,8 +183,55 @@ def make_train_env(
             f"env {env_id!r} has the action space {base.action_space}; smile-sb3 train needs a "
             "Discrete one"
         )
+    try:
+        StateIndexer(base.observation_space)
+    except TypeError:
+        if options_path is not None:
+            raise _cli_error(
+                f"--options needs observations SMILe can index (Discrete, MultiDiscrete, Tuple "
+                f"or Dict of Discrete, integer Box); {env_id!r} has {base.observation_space}: "
+                "train without --options, or discretise the observations first (a "
+                "gymnasium.ObservationWrapper)"
+            ) from None
+        return base, None
     options = OptionSet.load(options_path, base) if options_path is not None else None
     return OptionsWrapper(base, options, gamma=gamma), options
+
+
+def _warn_if_reward_free(env: Any, env_id: str) -> None:
+    """Warn when the env cannot pay any reward (a Four-Room world without a goal).
+
+    Example:
+        >>> import warnings
+        >>> with warnings.catch_warnings(record=True) as caught:
+        ...     warnings.simplefilter("always")
+        ...     _warn_if_reward_free(gym.make("smile_sb3/FourRoom-v0"), "FourRoom")
+        ...     _warn_if_reward_free(gym.make("smile_sb3/FourRoom-v0", goal=103), "FourRoom")
+        >>> [str(w.message)[:22] for w in caught]
+        ['FourRoom has no goal: ']
+    """
+    import warnings
+
+    from smile_sb3.envs.four_room import FourRoomEnv
+
+    inner = env.unwrapped
+    if isinstance(inner, FourRoomEnv) and inner.goal_state is None:
+        warnings.warn(
+            f"{env_id} has no goal: every reward is 0, so there is nothing to learn; give it "
+            "one, e.g. --env-kwargs goal=103 (the bottom-right corner; a state id or row,col) "
+            "or gym.make(..., goal=103)",
+            UserWarning,
+            stacklevel=2,
+        )
+
+
+def _sb3_observations(env: Any) -> Any:
+    """``OneHotObservation(env)`` where SB3's ``MlpPolicy`` takes no such observation."""
+    from smile_sb3.wrappers.one_hot import OneHotObservation
+
+    if isinstance(env.observation_space, (gym.spaces.Tuple, gym.spaces.Dict)):
+        return OneHotObservation(env)
+    return env
 
 
 def _build_model(
@@ -246,16 +306,67 @@ def _learner_flags(algo: str, flags: dict[str, Any], hyperparams: dict[str, Any]
         hyperparams[key] = value
 
 
-def _evaluate(model: Any, env: Any, episodes: int, seed: int | None) -> list[float]:
-    """Greedy episodes (masked); the Monitor below the OptionsWrapper gives the returns."""
+def _algo_classes(algo: str) -> list[type]:
+    """The classes ``algo`` may build (PPO: plain, or MaskablePPO with options)."""
+    if algo == "q":
+        from smile_sb3.tabular import OptionQLearning
+
+        return [OptionQLearning]
+    if algo == "smdp-dqn":
+        from smile_sb3.smdp_dqn import SMDPDQN
+
+        return [SMDPDQN]
+    if algo == "dqn":
+        from stable_baselines3 import DQN
+
+        return [DQN]
+    from sb3_contrib import MaskablePPO
+    from stable_baselines3 import PPO
+
+    return [PPO, MaskablePPO]
+
+
+def _check_hyperparams(algo: str, hyperparams: dict[str, Any]) -> None:
+    """A ``ValueError`` naming the key for an unknown hyperparameter or a non-number.
+
+    Example:
+        >>> _check_hyperparams("dqn", {"learning_rate": "abc"})  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        ValueError: hyperparameter learning_rate='abc' of dqn must be a number (e.g. ...)
+    """
+    import inspect
+
+    for cls in _algo_classes(algo):
+        params = inspect.signature(cls.__init__).parameters  # type: ignore[misc]
+        for key, value in hyperparams.items():
+            if key == "policy":
+                continue
+            if key not in params and not any(p.kind is p.VAR_KEYWORD for p in params.values()):
+                known = sorted(k for k in params if k not in ("self", "env") and k[0] != "_")
+                raise ValueError(
+                    f"unknown hyperparameter {key!r} of {algo} ({cls.__name__}); known: "
+                    f"{', '.join(known)}"
+                )
+            default = DEFAULT_HYPERPARAMS[algo].get(key, getattr(params.get(key), "default", None))
+            numeric = isinstance(default, (int, float)) and not isinstance(default, bool)
+            if numeric and not (isinstance(value, (int, float)) and not isinstance(value, bool)):
+                raise ValueError(
+                    f"hyperparameter {key}={value!r} of {algo} must be a number (e.g. "
+                    f"{key}={default!r})"
+                )
+
+
+def _evaluate(model: Any, env: Any, episodes: int, seed: int | None, masked: bool) -> list[float]:
+    """Greedy episodes (masked with options); the innermost Monitor gives the returns."""
     returns: list[float] = []
     if getattr(model, "interrupt", False) and hasattr(model, "interrupt_hook"):
         env.set_interrupt(model.interrupt_hook())  # SMDPDQN: its network interrupts here too
     obs, _ = env.reset(seed=None if seed is None else seed + 1_000_003)
-    masked = len(env.options) > 0
+    masks = env.get_wrapper_attr("action_masks") if masked else None
     while len(returns) < episodes:
-        if masked:
-            action, _ = model.predict(obs, deterministic=True, action_masks=env.action_masks())
+        if masks is not None:
+            action, _ = model.predict(obs, deterministic=True, action_masks=masks())
         else:
             action, _ = model.predict(obs, deterministic=True)
         obs, _, term, trunc, _ = env.step(int(action))
@@ -266,7 +377,9 @@ def _evaluate(model: Any, env: Any, episodes: int, seed: int | None) -> list[flo
 
 
 def _run_name(algo: str, env_id: str, seed: int | None, has_options: bool) -> str:
-    env = re.sub(r"[^A-Za-z0-9_.-]+", "_", env_id)
+    from smile_sb3._cli_common import _safe_name
+
+    env = _safe_name(env_id)
     return f"{algo}{'_options' if has_options else ''}_{env}_s{seed}"
 
 
@@ -318,6 +431,8 @@ def train(
         ValueError: unknown ``algo`` or bad numbers, or a flag also set in ``hyperparams`` to
             another value. CLIError: ``dqn`` with options, a bad env id, or a flag ``algo``
             does not have (see :data:`LEARNER_FLAGS`).
+        KeyboardInterrupt: interrupted (Ctrl-C) while learning; with ``save``, the model so far
+            is saved first as ``<save>_interrupted.zip``, and the message says so.
 
     Example:
         >>> from smile_sb3.train import train
@@ -343,18 +458,43 @@ def train(
     hyperparams = dict(hyperparams or {})
     flags = {"interrupt": interrupt, "intra_option": intra_option, "tie_break": tie_break}
     _learner_flags(algo, flags, hyperparams)
+    _check_hyperparams(algo, hyperparams)
     env, opts = make_train_env(env_id, options, gamma, env_kwargs)
     has_options = opts is not None and len(opts) > 0
+    if algo == "q" and not hasattr(env, "options"):
+        raise _cli_error(
+            f"--algo q (tabular) needs observations SMILe can index (Discrete, MultiDiscrete, "
+            f"Tuple or Dict of Discrete, integer Box); {env_id!r} has {env.observation_space}: "
+            "use an SB3 algorithm (smdp-dqn, dqn, ppo)"
+        )
+    wrapped = env if algo == "q" else _sb3_observations(env)
+    one_hot = wrapped is not env
+    env = wrapped
     model = _build_model(
         algo, env, has_options, gamma, seed, tensorboard, hyperparams, device, verbose
     )
+    _warn_if_reward_free(env, env_id)
     stats = OptionStatsCallback()
-    model.learn(
-        int(timesteps),
-        callback=stats,
-        tb_log_name=_run_name(algo, env_id, seed, has_options),
-        progress_bar=progress_bar,
-    )
+    try:
+        model.learn(
+            int(timesteps),
+            callback=stats,
+            tb_log_name=_run_name(algo, env_id, seed, has_options),
+            progress_bar=progress_bar,
+        )
+    except KeyboardInterrupt:
+        if save is None:
+            raise KeyboardInterrupt(
+                f"interrupted after {stats.decisions} decisions; nothing saved (pass --save PATH "
+                "to keep the model of an interrupted run)"
+            ) from None
+        stem = save[:-4] if save.endswith(".zip") else save
+        path = model.save(stem + "_interrupted")
+        where = str(path) if path is not None else stem + "_interrupted.zip"
+        raise KeyboardInterrupt(
+            f"interrupted after {stats.decisions} of {int(timesteps)} decisions; the model so "
+            f"far is saved to {where} ({_zip_name(save)} is not written)"
+        ) from None
     recent = stats.episode_returns[-100:]
     result = TrainResult(
         model=model,
@@ -363,10 +503,13 @@ def train(
         primitive_steps=stats.primitive_steps,
         episodes=len(stats.episode_returns),
         mean_return=float(np.mean(recent)) if recent else float("nan"),
+        one_hot=one_hot,
     )
     if eval_episodes:
         eval_env, _ = make_train_env(env_id, options, gamma, env_kwargs)
-        result.eval_returns = _evaluate(model, eval_env, int(eval_episodes), seed)
+        if one_hot:
+            eval_env = _sb3_observations(eval_env)
+        result.eval_returns = _evaluate(model, eval_env, int(eval_episodes), seed, has_options)
     if save is not None:
         path = model.save(save)
         result.saved = str(path) if path is not None else _zip_name(save)
@@ -480,9 +623,14 @@ def add_cli(subparsers: Any) -> None:
 
 
 def _run_train(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from smile_sb3._cli_common import check_writable_dir
     from smile_sb3._validation import check_gamma
 
     check_gamma(args.gamma)
+    if args.save is not None:
+        check_writable_dir(Path(args.save).parent, "--save's folder")
     result = train(
         args.algo,
         args.env,
@@ -507,6 +655,11 @@ def _run_train(args: argparse.Namespace) -> int:
         f"primitive steps, {result.episodes} episodes, mean extrinsic return "
         f"{result.mean_return:.3f} (last {min(result.episodes, 100)} episodes)"
     )
+    if result.one_hot:
+        print(
+            f"(observations of {args.env} one-hot encoded by smile_sb3.wrappers.OneHotObservation:"
+            " SB3's MlpPolicy takes no Tuple or Dict observations)"
+        )
     if result.eval_returns:
         print(
             f"evaluation: mean return {np.mean(result.eval_returns):.3f} over "
