@@ -236,11 +236,14 @@ def _output_lock(args: argparse.Namespace) -> Any:
 
     from smile_sb3._lock import lock_output
 
+    # the folder is checked first: a bad --out / --save is a one-line error, not a traceback
     if args.command in ("develop", "reproduce") and getattr(args, "out", None):
+        check_writable_dir(args.out, "--out")
         return lock_output(args.out)
     if args.command == "train" and getattr(args, "save", None):
         from smile_sb3.train import _zip_name
 
+        check_writable_dir(Path(args.save).parent, "--save's folder")
         return lock_output(_zip_name(args.save), file=True, what="model file")
     return contextlib.nullcontext()
 
