@@ -141,6 +141,9 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
     - ``action_mask``: on the step that ends an episode, the
       availability of each action in the final state, read-only — a ``VecEnv`` resets the env
       before a learner could call :meth:`action_masks` there (Gymnasium's key, as in Taxi).
+      Where the wrapped env reports its own ``info["action_mask"]`` (Taxi does, on every
+      ``reset`` and ``step``), that key is replaced by this wrapper's mask, shape
+      ``(n_actions,)``, and the env's primitive mask moves to ``info["primitive_action_mask"]``.
 
     An option stops at once when the episode terminates or truncates (put ``TimeLimit`` inside
     this wrapper so it counts primitive steps). :meth:`action_masks` gives the available actions
@@ -351,7 +354,15 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         obs, info = self.env.reset(seed=seed, options=options)
         self._obs = obs
         self._state = None
+        if "action_mask" in info:
+            self._own_mask(info)
         return obs, info
+
+    def _own_mask(self, info: dict[str, Any]) -> None:
+        """Put this wrapper's mask in ``info["action_mask"]`` (the env's one moves aside)."""
+        if "action_mask" in info and "primitive_action_mask" not in info:
+            info["primitive_action_mask"] = info["action_mask"]
+        info["action_mask"] = self._current_mask()
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         a = action if type(action) is int else int(action)
@@ -371,8 +382,8 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
             info["option_interrupted"] = False
             info["option_stop"] = "primitive"
             info["option_reward_sum"] = r
-            if term or trunc:
-                info["action_mask"] = self._current_mask()
+            if term or trunc or "action_mask" in info:
+                self._own_mask(info)
             return obs, r, bool(term), bool(trunc), info
         if not 0 <= a < self.options.n_actions:
             raise ValueError(f"action must be in [0, {self.options.n_actions}), got {action!r}")
@@ -404,8 +415,8 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         if self._record is not None:
             info["primitive_transitions"] = self._record
             self._record = None
-        if self._term or self._trunc:
-            info["action_mask"] = self._current_mask()
+        if self._term or self._trunc or "action_mask" in info:
+            self._own_mask(info)
         return self._obs, self._ret, self._term, self._trunc, info
 
     def _recorded_primitive(self, a: int) -> tuple[Any, float, bool, bool, dict[str, Any]]:
@@ -424,8 +435,8 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         info["primitive_transitions"] = [
             _new_transition(PrimitiveTransition, (s, a, r, s2, term, ()))
         ]
-        if term or trunc:
-            info["action_mask"] = self._current_mask()
+        if term or trunc or "action_mask" in info:
+            self._own_mask(info)
         return obs, r, term, bool(trunc), info
 
     def _stop_reason(self) -> str:
