@@ -217,6 +217,24 @@ class FourRoomEnv(gym.Env[np.int64, np.int64]):
                     P[s, a, t] += p / len(nb)
         return P
 
+    def tabular_description(self) -> dict[str, Any]:
+        """Reward, terminal states and start of the current task, beside :meth:`transition_matrix`.
+
+        What ``smile_sb3.engine.TabularWorld.from_env`` reads: reward 1 on arrival at the goal
+        (and termination there), the fixed start state; no goal: no reward, no termination.
+
+        Example:
+            >>> d = FourRoomEnv(goal=103).tabular_description()
+            >>> float(d["reward"][103]), bool(d["terminal"][103]), d["start"]
+            (1.0, True, 0)
+        """
+        reward = np.zeros(self.n_states)
+        terminal = np.zeros(self.n_states, dtype=bool)
+        if self.goal_state is not None:
+            reward[self.goal_state] = 1.0
+            terminal[self.goal_state] = True
+        return {"reward": reward, "terminal": terminal, "start": self.start_state}
+
     # --- gym API -------------------------------------------------------------------------
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None

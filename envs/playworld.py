@@ -545,7 +545,7 @@ class PlayworldEnv(gym.Env[np.ndarray, np.int64]):
         states[4] = np.where(states[3] == 0, DOOR_UNKNOWN, states[4])
         return np.ravel_multi_index(tuple(states), self._obs_nvec).astype(np.int64)
 
-    def transition_matrix(self) -> np.ndarray:
+    def transition_matrix(self, sparse: bool = False) -> Any:
         """Exact dynamics over true states, the same for every task.
 
         States are flat true-state ids, ``np.ravel_multi_index(state, true_state_nvec)`` with
@@ -553,9 +553,14 @@ class PlayworldEnv(gym.Env[np.ndarray, np.int64]):
         position is inside a wall are never reached; their rows are self-loops so that every row
         sums to 1. Map ids to observation ids with :meth:`observation_ids`.
 
+        Args:
+            sparse: return a ``scipy.sparse.csr_array`` of shape ``(n_true_states * 3,
+                n_true_states)`` (row ``s * 3 + a``) instead of the dense array.
+
         Returns:
             Dense float64 array ``P`` of shape (n_true_states, 3, n_true_states) with
-            ``P[s, a, s'] = Pr(s' | s, a)``; 1760 states on the default map (74 MB).
+            ``P[s, a, s'] = Pr(s' | s, a)``; 1760 states on the default map (74 MB). With
+            ``sparse=True``, the same as CSR (about 0.1 MB).
 
         Example:
             >>> env = PlayworldEnv(room_size=(2, 2))  # a small map: 320 true states
@@ -566,14 +571,23 @@ class PlayworldEnv(gym.Env[np.ndarray, np.int64]):
             >>> s2 = np.ravel_multi_index([1, 0, EAST, 0, DOOR_CLOSED, 0], env.true_state_nvec)
             >>> float(P[s, MOVE_AHEAD, s2]), float(P[s, MOVE_AHEAD, s])  # in the dark: 20% fail
             (0.8, 0.2)
+            >>> env.transition_matrix(sparse=True).shape
+            (960, 320)
         """
+        import scipy.sparse as sp
+
         n = self.n_true_states
-        P = np.zeros((n, 3, n), dtype=np.float64)
+        rows: list[int] = []
+        cols: list[int] = []
+        vals: list[float] = []
         nvec = tuple(int(v) for v in self._true_nvec)
         for sid, idx in enumerate(np.ndindex(*nvec)):
             s: _State = idx
             if not self._free[s[0], s[1]]:
-                P[sid, :, sid] = 1.0
+                for a in range(3):
+                    rows.append(sid * 3 + a)
+                    cols.append(sid)
+                    vals.append(1.0)
                 continue
             p_fail = self._dark_fail if s[3] == 0 else 0.0
             for a in range(3):
@@ -584,10 +598,53 @@ class PlayworldEnv(gym.Env[np.ndarray, np.int64]):
                         continue
                     if self._decay > 0.0 and s2[5] > 0 and not charged:
                         low = (*s2[:5], s2[5] - 1)
-                        P[sid, a, np.ravel_multi_index(low, nvec)] += prob * self._decay
+                        rows.append(sid * 3 + a)
+                        cols.append(int(np.ravel_multi_index(low, nvec)))
+                        vals.append(prob * self._decay)
                         prob *= 1.0 - self._decay
-                    P[sid, a, np.ravel_multi_index(s2, nvec)] += prob
-        return P
+                    rows.append(sid * 3 + a)
+                    cols.append(int(np.ravel_multi_index(s2, nvec)))
+                    vals.append(prob)
+        P = sp.csr_array((vals, (rows, cols)), shape=(n * 3, n))  # duplicates are summed
+        if sparse:
+            return P
+        return P.toarray().reshape(n, 3, n)
+
+    def tabular_description(self) -> dict[str, Any]:
+        """Reward, terminal states, start and observations of the current task, beside
+        :meth:`transition_matrix` (what ``smile_sb3.engine.TabularWorld.from_env`` reads).
+
+        Over true-state ids: reward 1 on arrival in a state that completes the task (and
+        termination there; no task: none); the start distribution of :meth:`reset` (uniform
+        over the left room's cells and the four orientations, light off, the initial door and
+        charge); ``observation_ids`` (:meth:`observation_ids`) and ``n_observations``.
+
+        Example:
+            >>> d = PlayworldEnv(task=1).tabular_description()
+            >>> int(d["terminal"].sum()) > 0, int((d["start"] > 0).sum()), d["n_observations"]
+            (True, 100, 2640)
+        """
+        n = self.n_true_states
+        nvec = tuple(int(v) for v in self._true_nvec)
+        terminal = np.zeros(n, dtype=bool)
+        if self._task is not None:
+            for sid, idx in enumerate(np.ndindex(*nvec)):
+                terminal[sid] = self._free[idx[0], idx[1]] and self._done(idx)
+        start = np.zeros(n)
+        door, charge = int(self._door_initially_open), self._initial_charge
+        for x in range(self._width):
+            for y in range(self._height):
+                for o in range(4):
+                    start[np.ravel_multi_index((x, y, o, 0, door, charge), nvec)] = 1.0 / (
+                        self._width * self._height * 4
+                    )
+        return {
+            "reward": terminal.astype(np.float64),
+            "terminal": terminal,
+            "start": start,
+            "observation_ids": self.observation_ids(),
+            "n_observations": int(np.prod(self._obs_nvec)),
+        }
 
     # ------------------------------------------------------------------ Gymnasium API
     def _obs(self) -> np.ndarray:
