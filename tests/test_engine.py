@@ -30,18 +30,6 @@ GAMMA = 0.95
 
 
 # --- helpers ---------------------------------------------------------------------------------
-class _ZeroUniforms:
-    """Stands in for OptionQLearning's uniform draws: always 0.0, so that with
-    exploration_rate=0 the greedy choice takes the first of the tied maxima (tie_break="first")."""
-
-    def __init__(self) -> None:
-        self.buf = [0.0] * 4
-        self.i = 0
-
-    def refill(self) -> None:
-        self.i = 0
-
-
 def python_run(
     env: gym.Env[Any, Any],
     options: OptionSet | None,
@@ -53,15 +41,20 @@ def python_run(
     q0: np.ndarray | None = None,
     exploration_rate: float = 0.0,
     seed: int = 0,
-    first_tie: bool = True,
+    tie_break: str = "first",
+    **kw: Any,
 ) -> OptionQLearning:
     inner = TimeLimit(env, step_cap) if step_cap else env
     wrapped = OptionsWrapper(inner, options, gamma=GAMMA, max_option_steps=max_option_steps)
     model = OptionQLearning(
-        wrapped, exploration_rate=exploration_rate, initial_q=initial_q, gamma=GAMMA, seed=seed
+        wrapped,
+        exploration_rate=exploration_rate,
+        initial_q=initial_q,
+        gamma=GAMMA,
+        seed=seed,
+        tie_break=tie_break,
+        **kw,
     )
-    if first_tie:
-        model._u = _ZeroUniforms()  # type: ignore[assignment]
     if q0 is not None:
         model.q_table = q0
     model.learn(2**62, max_episodes=episodes, log_interval=0)
@@ -292,22 +285,29 @@ def test_reward_per_transition_and_sparse_P() -> None:
 
 
 # --- 2. deterministic worlds: the engine equals the Python path exactly ----------------------
+MECHANISMS: list[dict[str, bool]] = [
+    {"interrupt": False, "intra_option": False},
+    {"interrupt": True, "intra_option": False},
+    {"interrupt": False, "intra_option": True},
+    {"interrupt": True, "intra_option": True},
+]
+
+
 @pytest.mark.parametrize("goal", [30, 55])
-@pytest.mark.parametrize("with_options", [False, True])
 @pytest.mark.parametrize("max_option_steps", [None, 5])
+@pytest.mark.parametrize(
+    "with_options,flags",
+    [(False, MECHANISMS[0])] + [(True, m) for m in MECHANISMS],
+    ids=["primitives", "smdp", "interrupt", "intra", "interrupt+intra"],
+)
 def test_deterministic_four_room_engine_equals_python(
-    goal: int, with_options: bool, max_option_steps: int | None
+    goal: int, max_option_steps: int | None, with_options: bool, flags: dict[str, bool]
 ) -> None:
     opts = four_room_options() if with_options else None
     world = TabularWorld.from_env(FourRoomEnv("10x10", failure_prob=0.0, goal=goal))
-    py = python_run(
-        FourRoomEnv("10x10", failure_prob=0.0, goal=goal),
-        opts,
-        25,
-        step_cap=300,
-        max_option_steps=max_option_steps,
-    )
-    en = engine_run(world, opts, 25, step_cap=300, max_option_steps=max_option_steps)
+    kw: dict[str, Any] = {"step_cap": 300, "max_option_steps": max_option_steps, **flags}
+    py = python_run(FourRoomEnv("10x10", failure_prob=0.0, goal=goal), opts, 25, **kw)
+    en = engine_run(world, opts, 25, **kw)
     assert_same(py, en)
     if with_options:  # options were used: fewer decisions than primitive steps
         assert en.num_timesteps < en.num_primitive_steps
@@ -442,6 +442,30 @@ def test_options_are_unavailable_outside_their_initiation_sets() -> None:
         engine_run(world, bad, 1, step_cap=10, q0=_forced(6, 4, 3))
 
 
+def test_interruption_is_not_asked_where_the_top_option_terminates() -> None:
+    # option 1 (subgoal 2, starts in 0 and 1) calls option 0 (right until 5): passing 2, option
+    # 1 terminates there but option 0 runs on (call-and-return), and the interruption rule is
+    # not asked there; in 3, outside option 1's initiation set, it interrupts: 3 steps
+    opts = OptionSet(2, 8)
+    opts.add(Option(np.ones(8, dtype=np.int64), 5, n_actions=2))
+    p1 = np.array([2, 2, 1, 1, 1, 1, 1, 1])
+    opts.add(Option(p1, 2, np.arange(8) < 2, n_actions=3))
+    rewards = [0.0] * 7 + [1.0]
+    world = TabularWorld.from_env(_DescribedChain(8, rewards, terminal=7))
+    q0 = _forced(8, 4, 3)
+    one = engine_run(world, opts, 1, step_cap=4, q0=q0, interrupt=True).q_table
+    assert one[0, 3] == pytest.approx(2 + 0.6 * (GAMMA**3 - 2))  # k = 3
+    plain = engine_run(world, opts, 1, step_cap=100, q0=q0).q_table
+    # without interruption option 1 goes on after 5, right to the goal 7: R = gamma^6, terminal
+    assert plain[0, 3] == pytest.approx(2 + 0.6 * (GAMMA**6 - 2))
+    for flags in MECHANISMS:
+        py = python_run(
+            _DescribedChain(8, rewards, terminal=7), opts, 3, step_cap=100, q0=q0, **flags
+        )
+        en = engine_run(world, opts, 3, step_cap=100, q0=q0, **flags)
+        assert_same(py, en)
+
+
 # --- 4. stochastic worlds: the same distribution of results ----------------------------------
 class _OwnEnvSeed(gym.Wrapper[Any, Any, Any, Any]):
     """Seeds the env with ``SeedSequence([seed, 1])`` when asked for ``seed``.
@@ -458,7 +482,14 @@ class _OwnEnvSeed(gym.Wrapper[Any, Any, Any, Any]):
         return self.env.reset(seed=seed, options=options)
 
 
-def _per_goal_means(goals: list[int], opts: OptionSet | None, engine: bool, seeds: int) -> Any:
+def _per_goal_means(
+    goals: list[int],
+    opts: OptionSet | None,
+    engine: bool,
+    seeds: int,
+    tie_break: str,
+    flags: dict[str, bool],
+) -> Any:
     out = np.zeros(len(goals))
     for gi, g in enumerate(goals):
         tot = 0
@@ -474,7 +505,8 @@ def _per_goal_means(goals: list[int], opts: OptionSet | None, engine: bool, seed
                     initial_q=0.0,
                     exploration_rate=0.2,
                     seed=1000 + seed,
-                    tie_break="random",
+                    tie_break=tie_break,
+                    **flags,
                 )
             else:
                 m = python_run(
@@ -486,29 +518,35 @@ def _per_goal_means(goals: list[int], opts: OptionSet | None, engine: bool, seed
                     initial_q=0.0,
                     exploration_rate=0.2,
                     seed=seed,
-                    first_tie=False,
+                    tie_break=tie_break,
+                    **flags,
                 )
             tot += m.num_primitive_steps
         out[gi] = tot / seeds
     return out
 
 
+STOCHASTIC_CASES = [(False, "random", MECHANISMS[0])]
+STOCHASTIC_CASES += [(True, "random", m) for m in MECHANISMS]
+STOCHASTIC_CASES += [(True, "primitives", MECHANISMS[0]), (True, "primitives", MECHANISMS[3])]
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("with_options", [False, True])
+@pytest.mark.parametrize("with_options,tie_break,flags", STOCHASTIC_CASES)
 def test_stochastic_four_room_engine_agrees_with_python_in_distribution(
-    with_options: bool,
+    with_options: bool, tie_break: str, flags: dict[str, bool]
 ) -> None:
     opts = four_room_options() if with_options else None
     rng = np.random.default_rng(5)
     goals = rng.choice(np.arange(1, 84), size=50, replace=False).tolist()
-    en = _per_goal_means(goals, opts, True, 2)
-    py = _per_goal_means(goals, opts, False, 2)
-    # paired over goals: the mean difference is within 3.5 standard errors of 0, and the two
-    # means lie within each other's 99.9% intervals
+    en = _per_goal_means(goals, opts, True, 2, tie_break, flags)
+    py = _per_goal_means(goals, opts, False, 2, tie_break, flags)
+    # paired over the 50 goals (each the mean of 2 seeds): the mean difference lies within
+    # 3.5 standard errors of 0 (a two-sided test at about 0.05%)
     d = en - py
     se = d.std(ddof=1) / np.sqrt(d.size)
     assert abs(d.mean()) <= 3.5 * se, (en.mean(), py.mean(), se)
-    # the per-goal means are strongly related (goal difficulty is the same for both)
+    # and the per-goal means go together (goal difficulty is the same for both)
     assert np.corrcoef(en, py)[0, 1] > 0.3
 
 

@@ -176,9 +176,10 @@ def run_episodes(
     call stack that terminate in the new state return (innermost first); the decision ends
     when the stack is empty, the episode terminated or was truncated (``step_cap``), the
     top-level option ran ``max_opt`` steps, the new state is in ``interrupt_at``, or (with
-    ``interrupt``) the top-level option is unavailable there or valued below the best
-    available action. Per episode: primitive steps, decisions and termination go to
-    ``lengths``, ``decisions``, ``terminated``. ``err`` gets ``[1, caller, callee, state]`` if
+    ``interrupt``, asked only where the top-level option itself does not terminate) the
+    top-level option is unavailable there or valued below the best available action. Per
+    episode: primitive steps, decisions and termination go to ``lengths``, ``decisions``,
+    ``terminated``. ``err`` gets ``[1, caller, callee, state]`` if
     an option calls an option outside its initiation set (the wrapper raises then).
     """
     n_act = avail.shape[1]
@@ -267,7 +268,7 @@ def run_episodes(
                         break
                     if interrupt_at[o]:
                         break
-                    if interrupt:
+                    if interrupt and not opt_term[j, o]:  # not asked where the top ends
                         if not avail[o, a]:
                             break
                         if q[o, a] < _max_avail(q, avail, o):
