@@ -96,9 +96,10 @@ def test_step_cap_and_hyperparameters_are_used(tmp_path: Path) -> None:
     for m in METHODS:
         t = np.asarray(capped["totals"][m])
         assert (t <= 3 * 5).all()
-    other = run(FourRoomConfig(**base, step_cap=5, exploration_rate=1.0, out=str(tmp_path / "b")))
+    other = run(FourRoomConfig(**base, step_cap=60, exploration_rate=1.0, out=str(tmp_path / "b")))
     assert other["config"]["exploration_rate"] == 1.0
-    assert other["totals"] != capped["totals"] or other["curves"] != capped["curves"]
+    greedy = run(FourRoomConfig(**base, step_cap=60, exploration_rate=0.0, out=str(tmp_path / "c")))
+    assert other["totals"] != greedy["totals"] or other["curves"] != greedy["curves"]
 
 
 def test_bad_arguments_are_one_line_errors(tmp_path: Path, capsys) -> None:

@@ -54,6 +54,7 @@ from smile_sb3.experiments._common import (
     task_learner_kwargs,
     task_seed,
 )
+from smile_sb3.experiments._engine import ENGINES, check_engine, choose_engine
 from smile_sb3.options import OptionSet, atomic_write_bytes
 from smile_sb3.smile import SMILe
 from smile_sb3.tabular import TIE_BREAKS, OptionQLearning
@@ -170,6 +171,10 @@ class FourRoomConfig:
     """draw the PNG figures"""
     progress: bool = True
     """show progress bars"""
+    engine: str = "compiled"
+    """task learners: 'compiled' (the numba engine, smile_sb3.engine; falls back to 'python' with
+    a message if it cannot run them) or 'python' (OptionsWrapper + OptionQLearning, the
+    reference); the same learner, results equal in distribution, not bit for bit"""
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first bad field."""
@@ -184,6 +189,7 @@ class FourRoomConfig:
                 raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
         check_jobs(self.jobs)
         task_learner_kwargs(self)
+        check_engine(self.engine)
         if self.acquisition_start not in ("reset", "uniform"):
             raise ValueError(
                 f"acquisition_start must be 'reset' or 'uniform', got {self.acquisition_start!r}"
@@ -428,6 +434,76 @@ def _goal_task(task: tuple[int, int, int]) -> dict[str, Any]:
     return learn_goal(cfg, _WORKER["sets"][(method, dev)], _WORKER["goals"][gi], seed)
 
 
+# --- tasks on the compiled engine --------------------------------------------------------------
+def _world(cfg: FourRoomConfig, goal: int | None) -> Any:
+    from smile_sb3.engine import TabularWorld
+
+    return TabularWorld.from_env(FourRoomEnv(cfg.map, cfg.failure_prob, goal=goal))
+
+
+def _init_engine_worker(
+    cfg: FourRoomConfig, option_bytes: dict[str, list[str]], goals: list[int]
+) -> None:
+    """Install the worlds and option arrays of the compiled task workers (once per process)."""
+    from smile_sb3.engine import OptionArrays
+
+    _init_worker(cfg, option_bytes, goals)
+    base = _world(cfg, None)
+    arrays = {
+        key: OptionArrays(opts, base.n_observations, base.n_actions)
+        for key, opts in _WORKER["sets"].items()
+    }
+    _WORKER.update(base=base, arrays=arrays, worlds={})
+
+
+def learn_goal_compiled(cfg: FourRoomConfig, options: Any, world: Any, seed: int) -> dict[str, Any]:
+    """:func:`learn_goal` on the compiled engine: the same task, the same returned keys.
+
+    Args:
+        cfg: the configuration.
+        options: the :class:`~smile_sb3.engine.OptionArrays` (or ``OptionSet`` / ``None``).
+        world: the task's :class:`~smile_sb3.engine.TabularWorld` (its goal).
+        seed: the task's seed.
+    """
+    from smile_sb3.engine import CompiledQLearning
+
+    model = CompiledQLearning(
+        world,
+        options,
+        learning_rate=cfg.learning_rate,
+        exploration_rate=cfg.exploration_rate,
+        gamma=cfg.gamma,
+        seed=seed,
+        max_option_steps=cfg.option_cap,
+        step_cap=cfg.step_cap or None,
+        **task_learner_kwargs(cfg),
+    )
+    model.learn(cfg.episodes)
+    lengths = model.episode_lengths.tolist()
+    cap = cfg.step_cap
+    return {
+        "steps": int(model.num_primitive_steps),
+        "lengths": lengths,
+        "truncated": sum(1 for x in lengths if cap > 0 and x >= cap),
+        "decisions": int(model.num_timesteps),
+    }
+
+
+def _goal_batch(batch: list[tuple[int, int, int]]) -> list[dict[str, Any]]:
+    cfg: FourRoomConfig = _WORKER["cfg"]
+    worlds: dict[int, Any] = _WORKER["worlds"]
+    out = []
+    for dev, gi, mi in batch:
+        goal = int(_WORKER["goals"][gi])
+        world = worlds.get(goal)
+        if world is None:
+            env = FourRoomEnv(cfg.map, cfg.failure_prob, goal=goal)
+            world = worlds[goal] = _WORKER["base"].with_env_task(env)
+        seed = task_seed(cfg.seed, _KEY_TASK, dev, gi, mi)
+        out.append(learn_goal_compiled(cfg, _WORKER["arrays"][(METHODS[mi], dev)], world, seed))
+    return out
+
+
 # --- aggregation -------------------------------------------------------------------------------
 def _ci(values: np.ndarray, seed: int, stat: Any = np.mean) -> list[float]:
     lo, hi = bootstrap_ci(values, stat, seed=seed)
@@ -655,15 +731,38 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
     # 2. tasks
     goals = draw_goals(cfg).tolist()
     tasks = [(d, gi, mi) for d in range(cfg.seeds) for gi in range(cfg.goals) for mi in range(3)]
-    res = run_tasks(
-        _goal_task,
-        tasks,
-        jobs,
-        initializer=_init_worker,
-        initargs=(cfg, option_bytes, goals),
-        desc="tasks",
-        progress=cfg.progress,
-    )
+    sets = [OptionSet.from_bytes(bytes.fromhex(hx)) for m in option_bytes.values() for hx in m]
+    engine = choose_engine(cfg.engine, lambda: _world(cfg, None), sets, label="four-room")
+    if engine["used"] == "compiled":
+        from smile_sb3.engine import warm_up
+
+        warm_up()  # compile once (or load the cache) before the workers start
+        size = max(1, min(256, len(tasks) // (8 * jobs)))
+        batches = [tasks[i : i + size] for i in range(0, len(tasks), size)]
+        res = [
+            r
+            for b in run_tasks(
+                _goal_batch,
+                batches,
+                jobs,
+                initializer=_init_engine_worker,
+                initargs=(cfg, option_bytes, goals),
+                desc="tasks (compiled)",
+                progress=cfg.progress,
+                chunksize=1,
+            )
+            for r in b
+        ]
+    else:
+        res = run_tasks(
+            _goal_task,
+            tasks,
+            jobs,
+            initializer=_init_worker,
+            initargs=(cfg, option_bytes, goals),
+            desc="tasks",
+            progress=cfg.progress,
+        )
     t_tasks = time.perf_counter()
     totals = np.zeros((3, cfg.seeds, cfg.goals), dtype=np.int64)
     lengths = np.zeros((3, cfg.seeds, cfg.goals, cfg.episodes), dtype=np.int64)
@@ -702,6 +801,7 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
     results: dict[str, Any] = {
         "experiment": "four_room_table1",
         "config": cfg.results_config(),
+        "engine": engine,
         "goals": goals,
         "development": {
             "smile": [{k: v for k, v in d.items() if k != "options"} for d in smile_dev],
@@ -758,7 +858,11 @@ def add_cli(subparsers: Any) -> None:
         "goals), learn many random goals with Q-learning with primitives / random options / "
         "SMILe options, and write results.json, table.md and PNG figures to --out.",
     )
-    add_dataclass_args(p, FourRoomConfig, overrides={"tie_break": {"choices": TIE_BREAKS}})
+    add_dataclass_args(
+        p,
+        FourRoomConfig,
+        overrides={"tie_break": {"choices": TIE_BREAKS}, "engine": {"choices": ENGINES}},
+    )
     p.set_defaults(func=_run_cli)
 
 
@@ -768,7 +872,8 @@ def _run_cli(args: Any) -> int:
     print(format_table(results), end="")
     t = results["timing"]
     print(
-        f"\nwall time {t['wall_s']:.1f} s with {t['jobs']} jobs; "
+        f"\nwall time {t['wall_s']:.1f} s with {t['jobs']} jobs, {results['engine']['used']} "
+        "task learners; "
         f"{t['task_primitive_steps']:,} task primitive steps "
         f"({t['task_primitive_steps_per_s']:,.0f}/s)"
     )
