@@ -642,3 +642,50 @@ def test_task_switching_keeps_q_and_counts() -> None:
     model.learn(2)
     assert model.num_episodes == 7 and len(model.episode_lengths) == 7
     assert not np.array_equal(model.q_table, q)
+
+
+# --- 6. the experiments' engine choice -------------------------------------------------------
+def test_experiments_fall_back_to_the_python_path_and_say_why(capsys) -> None:
+    from smile_sb3.experiments._engine import check_engine, choose_engine
+
+    def world() -> TabularWorld:
+        return TabularWorld.from_env(FourRoomEnv("10x10", goal=3))
+
+    assert choose_engine("compiled", world, [None, four_room_options()])["used"] == "compiled"
+    assert choose_engine("python", world, [None])["used"] == "python"
+    assert capsys.readouterr().err == ""
+    undescribed = choose_engine("compiled", lambda: TabularWorld.from_env(_NoModel()), [None])
+    assert undescribed["used"] == "python" and "transition_matrix()" in undescribed["reason"]
+    assert "falling back to the Python path" in capsys.readouterr().err
+
+    class Moody(Option):
+        def act(self, state: int, obs: Any = None) -> int:
+            return 0
+
+    moody = OptionSet(4, 84, options=[Moody(np.zeros(84, dtype=np.int64), 5, n_actions=4)])
+    odd = choose_engine("compiled", world, [moody], label="four-room")
+    assert odd["used"] == "python" and "Moody" in odd["reason"]
+    assert capsys.readouterr().err.startswith("four-room: the compiled engine cannot run")
+    with pytest.raises(ValueError, match="engine must be one of compiled, python"):
+        check_engine("numba")
+
+
+@pytest.mark.filterwarnings("ignore:SMILe. the interest function is flat")
+def test_four_room_experiment_runs_on_either_engine(tmp_path: Any) -> None:
+    from smile_sb3.experiments.four_room import FourRoomConfig, run
+
+    base = dict(
+        goals=4, seeds=1, episodes=3, density_runs=1, babbling_episodes=3,
+        acquisition_episodes=10, diffusion=False, figures=False, progress=False, step_cap=400,
+    )  # fmt: skip
+    res = {
+        e: run(FourRoomConfig(**base, engine=e, out=str(tmp_path / e)))  # type: ignore[arg-type]
+        for e in ("compiled", "python")
+    }
+    assert res["compiled"]["engine"]["used"] == "compiled"
+    assert res["python"]["engine"] == {"requested": "python", "used": "python", "reason": None}
+    assert res["compiled"]["development"] == res["python"]["development"]  # the same options
+    for r in res.values():
+        for m in ("q_learning", "random", "smile"):
+            assert np.asarray(r["totals"][m]).shape == (1, 4)
+            assert len(r["curves"][m]["mean"]) == 3

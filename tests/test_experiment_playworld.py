@@ -198,6 +198,7 @@ def test_task_learner_flags_reach_stage_two_only(
     monkeypatch.setattr(sm, "OptionQLearning", recorder("development"))
     out = tmp_path / "flags"
     args = [*TINY, "--seeds", "1", "--interrupt", "--intra-option", "--tie-break", "first"]
+    args += ["--engine", "python"]
     assert main(["reproduce", "playworld", *args, "--jobs", "1", "--out", str(out)]) == 0
     r = json.loads((out / "results.json").read_text())
     cfg = r["config"]
@@ -212,5 +213,24 @@ def test_task_learner_flags_reach_stage_two_only(
     assert main(["reproduce", "playworld", *args, "--paper-literal", "--jobs", "1",
                  "--out", str(tmp_path / "p")]) == 0  # fmt: skip
     assert made["stage_two"] == [(False, False, "random")] * 2
+    # the compiled engine gets the same flags
+    import smile_sb3.engine as eng
+
+    compiled: list[tuple] = []
+
+    class RecordingCompiled(eng.CompiledQLearning):
+        def __init__(self, *a, **kw):
+            super().__init__(*a, **kw)
+            compiled.append((self.interrupt, self.intra_option, self.tie_break))
+
+    monkeypatch.setattr(eng, "CompiledQLearning", RecordingCompiled)
+    args[-1] = "compiled"
+    assert main(["reproduce", "playworld", *args, "--jobs", "1", "--out", str(tmp_path / "c")]) == 0
+    assert compiled == [(True, True, "first")] * 2
+    assert json.loads((tmp_path / "c" / "results.json").read_text())["runs"][0]["engine"] == {
+        "requested": "compiled",
+        "used": "compiled",
+        "reason": None,
+    }
     with pytest.raises(ValueError, match="tie_break"):
         PlayworldConfig(tie_break="x").validate()

@@ -66,6 +66,7 @@ from smile_sb3.experiments._common import (
     task_learner_kwargs,
     task_seed,
 )
+from smile_sb3.experiments._engine import ENGINES, check_engine, choose_engine
 from smile_sb3.options import Option, OptionSet, atomic_write_bytes
 from smile_sb3.smile import SMILe
 from smile_sb3.tabular import TIE_BREAKS, OptionQLearning
@@ -156,6 +157,10 @@ class PlayworldConfig:
     """Moving-average window (episodes) of Fig. 6, within each task."""
     fig5_phases: tuple[int, int] = (1, 5)
     """Which babbling phases (1-based, repeated ones included) Fig. 5 shows."""
+    engine: str = "compiled"
+    """Stage-two learners: ``"compiled"`` (the numba engine, :mod:`smile_sb3.engine`; falls back
+    to ``"python"`` with a message if it cannot run them) or ``"python"`` (``OptionsWrapper`` +
+    ``OptionQLearning``, the reference): the same learner, results equal in distribution."""
 
     def validate(self) -> None:
         """Raise ``ValueError`` (one line, naming the field) on an invalid value."""
@@ -186,6 +191,7 @@ class PlayworldConfig:
             raise ValueError(f"fig5_phases must be two 1-based indices, got {self.fig5_phases!r}")
         check_jobs(self.jobs)
         task_learner_kwargs(self)
+        check_engine(self.engine)
 
 
 # --- stage one: development with an exact event / episode log ------------------------------------
@@ -298,9 +304,11 @@ def _develop(cfg: PlayworldConfig, seed: int) -> tuple[SMILe, list[dict[str, Any
 
 # --- stage two: the five tasks in turn -----------------------------------------------------------
 def _stage_two(
-    cfg: PlayworldConfig, options: OptionSet | None, seed: int
+    cfg: PlayworldConfig, options: OptionSet | None, seed: int, engine: str = "python"
 ) -> dict[str, list[int] | list[bool]]:
     """Run tasks ``cfg.tasks`` in turn with one learner; per-episode steps and successes."""
+    if engine == "compiled":
+        return _stage_two_compiled(cfg, options, seed)
     base = PlayworldEnv(task=cfg.tasks[0])
     env = OptionsWrapper(
         TimeLimit(base, max_episode_steps=cfg.episode_step_cap),
@@ -337,6 +345,56 @@ def _stage_two(
         "decisions": [int(v) for v in model.episode_decisions],
         "success": [bool(r > 0.0) for r in model.episode_returns],
     }
+
+
+def _stage_two_compiled(
+    cfg: PlayworldConfig, options: OptionSet | None, seed: int
+) -> dict[str, list[int] | list[bool]]:
+    """:func:`_stage_two` on the compiled engine: one Q table across the tasks, the reward
+    switched between them (``TabularWorld.with_env_task`` after ``set_task``)."""
+    from smile_sb3.engine import CompiledQLearning, OptionArrays, TabularWorld
+    from smile_sb3.spaces import StateIndexer
+
+    env = PlayworldEnv(task=cfg.tasks[0])
+    world = TabularWorld.from_env(env)
+    ix = StateIndexer(env.observation_space)
+    arrays = OptionArrays(options, world.n_observations, world.n_actions, ix.observation)
+    model = CompiledQLearning(
+        world,
+        arrays,
+        learning_rate=cfg.learning_rate,
+        exploration_rate=cfg.exploration_rate,
+        gamma=cfg.gamma,
+        seed=seed,
+        max_option_steps=cfg.max_option_steps,
+        step_cap=cfg.episode_step_cap,
+        **task_learner_kwargs(cfg),
+    )
+    for task in cfg.tasks:
+        env.set_task(task)
+        model.set_world(world.with_env_task(env))  # the reward of the new task; Q is kept
+        model.learn(cfg.task_episodes)
+    # the reward is 1 on completion, which terminates: success <=> terminated
+    return {
+        "steps": model.episode_lengths.tolist(),
+        "decisions": model.episode_decisions.tolist(),
+        "success": model.episode_terminated.tolist(),
+    }
+
+
+def _stage_two_engine(cfg: PlayworldConfig, options: OptionSet) -> dict[str, Any]:
+    """Which engine runs stage two (:func:`~smile_sb3.experiments._engine.choose_engine`)."""
+    from smile_sb3.engine import TabularWorld
+    from smile_sb3.spaces import StateIndexer
+
+    env = PlayworldEnv(task=cfg.tasks[0])
+    return choose_engine(
+        cfg.engine,
+        lambda: TabularWorld.from_env(env),
+        [None, options],
+        StateIndexer(env.observation_space).observation,
+        label="playworld",
+    )
 
 
 def _describe(env: PlayworldEnv, agent: SMILe, state: int) -> str:
@@ -403,9 +461,10 @@ def run_seed(task: tuple[PlayworldConfig, int]) -> dict[str, Any]:
         )
     babbling = [ph for ph in phases if ph["kind"] == "babbling"]
     t1 = time.perf_counter()
+    engine = _stage_two_engine(cfg, options)
     stage2 = {
-        "q_learning": _stage_two(cfg, None, seeds["q_learning"]),
-        "smile": _stage_two(cfg, options, seeds["smile"]),
+        "q_learning": _stage_two(cfg, None, seeds["q_learning"], engine["used"]),
+        "smile": _stage_two(cfg, options, seeds["smile"], engine["used"]),
     }
     t_two = time.perf_counter() - t1
     return {
@@ -437,6 +496,7 @@ def run_seed(task: tuple[PlayworldConfig, int]) -> dict[str, Any]:
             "episode_lengths": dev_lengths,
         },
         "stage_two": stage2,
+        "engine": engine,
         "_options": options.to_bytes(),
         "_seconds": {"development": t_dev, "stage_two": t_two},
     }
@@ -870,6 +930,7 @@ def run(cfg: PlayworldConfig) -> dict[str, Any]:
                     learner: float(np.mean(r["stage_two"][learner]["success"]))
                     for learner in LEARNERS
                 },
+                "engine": r["engine"],
             }
             for r in runs
         ],
@@ -1003,6 +1064,7 @@ def add_cli(subparsers: Any) -> None:
     cli["intra_option"] = {}
     cli["tie_break"] = {"choices": TIE_BREAKS}
     cli["paper_literal"] = {}
+    cli["engine"] = {"choices": ENGINES}
     add_dataclass_args(p, PlayworldConfig, only=cli, overrides=cli)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_run_cli)
