@@ -15,7 +15,7 @@ Prints figures; not a test.
    (interleaved repeats, best of each).
 
 Every task goes through :func:`run_task`, which takes ``--engine``: ``python`` (OptionQLearning)
-or ``compiled`` (the compiled engine of issue 10, once it exists).
+or ``compiled`` (the compiled engine, :mod:`smile_sb3.engine`).
 
 Run: ``python benchmarks/bench_learners.py [--goals 200] [--seeds 3] [--jobs 1]``
 (``--speed-only`` skips part 1; ``--json FILE`` also writes the figures as JSON).
@@ -39,7 +39,9 @@ from smile_sb3.experiments.four_room import (
     develop_random,
     develop_smile,
     draw_goals,
+    goal_world,
     learn_goal,
+    learn_goal_compiled,
 )
 from smile_sb3.options import OptionSet
 
@@ -60,9 +62,8 @@ def run_task(
     """Total primitive steps of one Table 1 task (``cfg``'s learner flags) on ``engine``."""
     if engine == "python":
         return int(learn_goal(cfg, options, goal, seed)["steps"])
-    raise NotImplementedError(
-        "--engine compiled: the compiled engine is issue 10; use --engine python"
-    )
+    world = goal_world(cfg, goal)
+    return int(learn_goal_compiled(cfg, options, world, seed)["steps"])
 
 
 _W: dict[str, Any] = {}
@@ -172,9 +173,7 @@ def speed(args: argparse.Namespace) -> dict[str, Any]:
                 n = run_task("python", cfg, options, goal, 1000 + rep)
                 best[name] = max(best[name], n / max(time.process_time() - t, 1e-9))
         plain = best["plain (paper)"]
-        out[workload] = {
-            k: {"steps_per_s": v, "cost_vs_plain": plain / v} for k, v in best.items()
-        }
+        out[workload] = {k: {"steps_per_s": v, "cost_vs_plain": plain / v} for k, v in best.items()}
     return out
 
 
@@ -200,20 +199,26 @@ def main() -> None:
             print(f"    {name:22s} {v['steps_per_s']:>10,.0f}/s   cost x{v['cost_vs_plain']:.2f}")
     if not args.speed_only:
         results["table"] = tab = table(args)
-        print(f"\nTable 1 ratios, {args.goals} goals x {args.seeds} development seeds, engine "
-              f"{args.engine} (per seed: mean or max over goals; then the mean over seeds)")
+        print(
+            f"\nTable 1 ratios, {args.goals} goals x {args.seeds} development seeds, engine "
+            f"{args.engine} (per seed: mean or max over goals; then the mean over seeds)"
+        )
         for mp in args.maps:
             print(f"\n{mp} (Q-learning mean {tab[mp]['q_learning_mean']:,.0f} steps)")
             print("| task learner | SMILe/Q mean | SMILe/Q max | Random/Q mean | Random/Q max |")
             print("|---|---|---|---|---|")
             for row in ROWS:
                 e = tab[mp][row]
-                print(f"| {row} | {e['smile/q_mean']:.2f} | {e['smile/q_max']:.2f} | "
-                      f"{e['random/q_mean']:.2f} | {e['random/q_max']:.2f} |")
+                print(
+                    f"| {row} | {e['smile/q_mean']:.2f} | {e['smile/q_max']:.2f} | "
+                    f"{e['random/q_mean']:.2f} | {e['random/q_max']:.2f} |"
+                )
         t = tab["timing"]
-        print(f"\ndevelopment {t['development_s']:.0f} s; tasks {t['tasks_s']:.0f} s, "
-              f"{t['task_primitive_steps']:,} primitive steps "
-              f"({t['task_primitive_steps_per_s']:,.0f}/s)")
+        print(
+            f"\ndevelopment {t['development_s']:.0f} s; tasks {t['tasks_s']:.0f} s, "
+            f"{t['task_primitive_steps']:,} primitive steps "
+            f"({t['task_primitive_steps_per_s']:,.0f}/s)"
+        )
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(results, fh, indent=1)

@@ -69,6 +69,9 @@ __all__ = [
     "develop_smile",
     "draw_goals",
     "format_table",
+    "goal_world",
+    "learn_goal",
+    "learn_goal_compiled",
     "run",
 ]
 
@@ -435,7 +438,8 @@ def _goal_task(task: tuple[int, int, int]) -> dict[str, Any]:
 
 
 # --- tasks on the compiled engine --------------------------------------------------------------
-def _world(cfg: FourRoomConfig, goal: int | None) -> Any:
+def goal_world(cfg: FourRoomConfig, goal: int | None) -> Any:
+    """The :class:`~smile_sb3.engine.TabularWorld` of the task with ``goal`` (``None``: none)."""
     from smile_sb3.engine import TabularWorld
 
     return TabularWorld.from_env(FourRoomEnv(cfg.map, cfg.failure_prob, goal=goal))
@@ -448,7 +452,7 @@ def _init_engine_worker(
     from smile_sb3.engine import OptionArrays
 
     _init_worker(cfg, option_bytes, goals)
-    base = _world(cfg, None)
+    base = goal_world(cfg, None)
     arrays = {
         key: OptionArrays(opts, base.n_observations, base.n_actions)
         for key, opts in _WORKER["sets"].items()
@@ -732,7 +736,7 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
     goals = draw_goals(cfg).tolist()
     tasks = [(d, gi, mi) for d in range(cfg.seeds) for gi in range(cfg.goals) for mi in range(3)]
     sets = [OptionSet.from_bytes(bytes.fromhex(hx)) for m in option_bytes.values() for hx in m]
-    engine = choose_engine(cfg.engine, lambda: _world(cfg, None), sets, label="four-room")
+    engine = choose_engine(cfg.engine, lambda: goal_world(cfg, None), sets, label="four-room")
     if engine["used"] == "compiled":
         from smile_sb3.engine import warm_up
 

@@ -1,0 +1,288 @@
+"""The compiled engine (smile_sb3.engine) against the Python path (OptionQLearning).
+
+Prints figures; not a test. Four parts (``--parts``, default all):
+
+1. ``speed``: primitive steps per second per core on Four-Room 13x13 (Table 1's task learner:
+   alpha 0.6, epsilon 0.2, gamma 0.95, 100 episodes, step cap 1000, failure 0.3), engine vs
+   ``OptionQLearning`` on ``OptionsWrapper``, with no options and with 4 SMILe options (those of
+   Table 1's development seed 0, or ``--options FILE``). The same goals for both (the engine
+   with more seeds per goal, so that its run lasts long enough to time); the ratio is measured
+   side by side in this run (interleaved repeats, best of each).
+   "Per core" divides by the CPU time of the process (``time.process_time``), so the figure
+   does not depend on how busy the machine is; wall-clock rates are printed beside it.
+2. ``compile``: the kernels' first-call compile time (a fresh numba cache directory, in a new
+   process) and the time to load them from the cache (a second process, same directory).
+3. ``table1``: ``smile-sb3 reproduce four-room --goals 1000 --seeds 5 --jobs 2`` (development
+   included; ``--table1-args`` adds options, e.g. ``"--density-runs 5"``), wall and CPU time
+   (user + system of the command and its workers), and the table compared with the committed
+   ``benchmarks/results/four_room/results.json`` (the Python path): for each method, mean and
+   max, whether each value lies in the other's 95% CI.
+4. ``playworld``: Playworld stage two for ``--pw-seeds`` (5) seeds: each seed's options are
+   developed once (Python, SMILe), then stage two (Q-learning and SMILe learners, tasks 1-5,
+   1,000 episodes each) runs on both engines; wall and CPU seconds per engine, and the
+   stage-two totals of both.
+
+Other processes on the machine slow the wall-clock figures down, not the per-core ones.
+
+Run: ``python benchmarks/bench_engine.py [--parts speed,compile,table1,playworld]
+[--out DIR] [--table1-args "--density-runs 5"] [--json FILE]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import shlex
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+COMMITTED = ROOT / "benchmarks" / "results" / "four_room" / "results.json"
+
+
+def _child_cpu() -> float:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+# --- 1. speed ------------------------------------------------------------------------------------
+def _smile_options(path: str | None) -> Any:
+    from smile_sb3.experiments.four_room import FourRoomConfig, develop_smile
+    from smile_sb3.options import OptionSet
+
+    if path:
+        return OptionSet.load(path, None)
+    print("developing SMILe's 4 options (Table 1, development seed 0) ...", flush=True)
+    return OptionSet.from_bytes(bytes.fromhex(develop_smile(FourRoomConfig(), 0)["options"]))
+
+
+def _python_tasks(goals: list[int], options: Any, seeds: range) -> int:
+    from smile_sb3.experiments.four_room import FourRoomConfig, learn_goal
+
+    cfg = FourRoomConfig()
+    return sum(learn_goal(cfg, options, g, s)["steps"] for g in goals for s in seeds)
+
+
+def _engine_tasks(goals: list[int], options: Any, seeds: range) -> int:
+    from smile_sb3.engine import OptionArrays
+    from smile_sb3.experiments.four_room import FourRoomConfig, goal_world, learn_goal_compiled
+
+    cfg = FourRoomConfig()
+    base = goal_world(cfg, None)
+    arrays = OptionArrays(options, base.n_observations, base.n_actions)
+    total = 0
+    for g in goals:
+        world = goal_world(cfg, g)
+        for s in seeds:
+            total += learn_goal_compiled(cfg, arrays, world, s)["steps"]
+    return total
+
+
+def _timed(fn: Any, *args: Any) -> tuple[int, float, float]:
+    c0, w0 = time.process_time(), time.perf_counter()
+    steps = fn(*args)
+    return steps, time.process_time() - c0, time.perf_counter() - w0
+
+
+def part_speed(args: argparse.Namespace) -> dict[str, Any]:
+    from smile_sb3.engine import warm_up
+
+    warm_up()
+    opts = _smile_options(args.options)
+    rng = np.random.default_rng(0)
+    goals = rng.choice(np.arange(1, 104), size=args.goals, replace=False).tolist()
+    out: dict[str, Any] = {}
+    for label, o in (("no options", None), ("4 SMILe options", opts)):
+        best = {"python": (0.0, 0.0), "compiled": (0.0, 0.0)}
+        for _ in range(args.repeats):
+            for name, fn, seeds in (
+                ("python", _python_tasks, range(args.py_seeds)),
+                ("compiled", _engine_tasks, range(args.engine_seeds)),
+            ):
+                steps, cpu, wall = _timed(fn, goals, o, seeds)
+                cpu_rate, wall_rate = steps / cpu, steps / wall
+                if cpu_rate > best[name][0]:
+                    best[name] = (cpu_rate, wall_rate)
+        ratio = best["compiled"][0] / best["python"][0]
+        out[label] = {
+            "python_steps_per_cpu_s": best["python"][0],
+            "compiled_steps_per_cpu_s": best["compiled"][0],
+            "python_steps_per_wall_s": best["python"][1],
+            "compiled_steps_per_wall_s": best["compiled"][1],
+            "ratio": ratio,
+        }
+        print(
+            f"  {label:16s} python {best['python'][0]:12,.0f}/s   compiled "
+            f"{best['compiled'][0]:14,.0f}/s   ratio {ratio:6.1f}x   (per CPU second; wall: "
+            f"{best['python'][1]:,.0f}/s vs {best['compiled'][1]:,.0f}/s)",
+            flush=True,
+        )
+    return out
+
+
+# --- 2. compile time -----------------------------------------------------------------------------
+def part_compile(args: argparse.Namespace) -> dict[str, Any]:
+    code = "from smile_sb3.engine import warm_up; print(warm_up())"
+    with tempfile.TemporaryDirectory() as cache:
+        env = {**os.environ, "NUMBA_CACHE_DIR": cache}
+        times = []
+        for _ in range(2):
+            r = subprocess.run(
+                [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+            )
+            times.append(float(r.stdout.strip().splitlines()[-1]))
+    print(f"  first call (compile): {times[0]:.2f} s; from the cache: {times[1]:.3f} s")
+    return {"compile_s": times[0], "cached_s": times[1]}
+
+
+# --- 3. Table 1 ----------------------------------------------------------------------------------
+def _compare(ours: dict[str, Any], ref: dict[str, Any]) -> dict[str, Any]:
+    rows = {}
+    for m, r in ours["summary"]["methods"].items():
+        q = ref["summary"]["methods"][m]
+        row = {}
+        for k in ("mean", "max"):
+            lo, hi = r[f"{k}_ci"]
+            rlo, rhi = q[f"{k}_ci"]
+            row[k] = {
+                "compiled": r[k],
+                "compiled_ci": [lo, hi],
+                "python": q[k],
+                "python_ci": [rlo, rhi],
+                "python_in_compiled_ci": lo <= q[k] <= hi,
+                "compiled_in_python_ci": rlo <= r[k] <= rhi,
+                "cis_overlap": lo <= rhi and rlo <= hi,
+            }
+        rows[m] = row
+    return rows
+
+
+def part_table1(args: argparse.Namespace) -> dict[str, Any]:
+    out = Path(args.out) / "table1"
+    cmd = [
+        str(Path(sys.executable).with_name("smile-sb3")),
+        "reproduce",
+        "four-room",
+        "--goals",
+        "1000",
+        "--seeds",
+        "5",
+        "--jobs",
+        "2",
+        "--no-progress",
+        "--out",
+        str(out),
+        *shlex.split(args.table1_args),
+    ]
+    print("  " + " ".join(cmd[1:]), flush=True)
+    c0, w0 = _child_cpu(), time.perf_counter()
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+    wall, cpu = time.perf_counter() - w0, _child_cpu() - c0
+    ours = json.loads((out / "results.json").read_text())
+    ref = json.loads(COMMITTED.read_text())
+    cmp_ = _compare(ours, ref)
+    t = ours["timing"]
+    print(
+        f"  wall {wall:.1f} s, CPU (user + system, all processes) {cpu:.1f} s; development "
+        f"{t['development_s']:.1f} s, tasks {t['tasks_s']:.1f} s wall "
+        f"({t['task_primitive_steps']:,} task steps); committed Python run: "
+        f"{ref['timing']['wall_s']:.0f} s wall ({ref['timing']['jobs']} jobs)"
+    )
+    for m, row in cmp_.items():
+        for k, v in row.items():
+            print(
+                f"  {m:10s} {k:4s} compiled {v['compiled']:9.1f} [{v['compiled_ci'][0]:.0f}, "
+                f"{v['compiled_ci'][1]:.0f}]  python {v['python']:9.1f} [{v['python_ci'][0]:.0f}, "
+                f"{v['python_ci'][1]:.0f}]  python in compiled CI: {v['python_in_compiled_ci']}, "
+                f"CIs overlap: {v['cis_overlap']}"
+            )
+    return {"wall_s": wall, "cpu_s": cpu, "timing": t, "comparison": cmp_, "command": cmd}
+
+
+# --- 4. Playworld stage two ----------------------------------------------------------------------
+def _pw_seed(task: tuple[Any, int]) -> dict[str, Any]:
+    from smile_sb3.experiments import playworld as pw
+    from smile_sb3.experiments._common import task_seed
+
+    cfg, i = task
+    agent, _, _ = pw._develop(cfg, task_seed(cfg.base_seed, i, 0))
+    out: dict[str, Any] = {"run": i, "n_skills": len(agent.options)}
+    for engine in ("python", "compiled"):
+        c0, w0 = time.process_time(), time.perf_counter()
+        res = {
+            "q_learning": pw._stage_two(cfg, None, task_seed(cfg.base_seed, i, 1), engine),
+            "smile": pw._stage_two(cfg, agent.options, task_seed(cfg.base_seed, i, 2), engine),
+        }
+        out[engine] = {
+            "cpu_s": time.process_time() - c0,
+            "wall_s": time.perf_counter() - w0,
+            "q_total": int(sum(res["q_learning"]["steps"])),
+            "smile_total": int(sum(res["smile"]["steps"])),
+        }
+    return out
+
+
+def part_playworld(args: argparse.Namespace) -> dict[str, Any]:
+    from smile_sb3.engine import warm_up
+    from smile_sb3.experiments._common import run_tasks
+    from smile_sb3.experiments.playworld import PlayworldConfig
+
+    warm_up()
+    cfg = PlayworldConfig(progress=False)
+    runs = run_tasks(_pw_seed, [(cfg, i) for i in range(args.pw_seeds)], 2, progress=False)
+    summary: dict[str, Any] = {"runs": runs}
+    for engine in ("python", "compiled"):
+        cpu = sum(r[engine]["cpu_s"] for r in runs)
+        wall = sum(r[engine]["wall_s"] for r in runs)
+        q = np.mean([r[engine]["q_total"] for r in runs])
+        s = np.mean([r[engine]["smile_total"] for r in runs])
+        summary[engine] = {"cpu_s": cpu, "wall_s_sum": wall, "q_total": q, "smile_total": s}
+        print(
+            f"  stage two, {args.pw_seeds} seeds, {engine:8s}: CPU {cpu:8.1f} s (sum of the "
+            f"seeds' wall times {wall:8.1f} s); mean totals Q-learning {q:,.0f}, SMILe {s:,.0f}"
+        )
+    summary["speedup_cpu"] = summary["python"]["cpu_s"] / summary["compiled"]["cpu_s"]
+    print(f"  stage two speed-up (CPU time): {summary['speedup_cpu']:.0f}x", flush=True)
+    return summary
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("--parts", default="speed,compile,table1,playworld")
+    p.add_argument("--out", default=None, help="folder for the Table 1 run (default: a temp)")
+    p.add_argument("--options", default=None, help="4 SMILe options (default: develop them)")
+    p.add_argument("--goals", type=int, default=6, help="goals of the speed runs")
+    p.add_argument("--py-seeds", type=int, default=2, help="seeds per goal, Python speed runs")
+    p.add_argument("--engine-seeds", type=int, default=100, help="seeds per goal, engine runs")
+    p.add_argument("--repeats", type=int, default=2)
+    p.add_argument("--table1-args", default="", help="extra arguments of the Table 1 run")
+    p.add_argument("--pw-seeds", type=int, default=5)
+    p.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    args = p.parse_args()
+    if args.out is None:
+        args.out = tempfile.mkdtemp(prefix="bench_engine_")
+    parts = args.parts.split(",")
+    figures: dict[str, Any] = {}
+    for name, fn in (
+        ("speed", part_speed),
+        ("compile", part_compile),
+        ("table1", part_table1),
+        ("playworld", part_playworld),
+    ):
+        if name in parts:
+            print(f"== {name}", flush=True)
+            figures[name] = fn(args)
+    if args.json:
+        Path(args.json).write_text(json.dumps(figures, indent=1, default=float) + "\n")
+
+
+if __name__ == "__main__":
+    main()
