@@ -208,14 +208,14 @@ def part_table1(args: argparse.Namespace) -> dict[str, Any]:
 
 
 # --- 4. Playworld stage two ----------------------------------------------------------------------
-def _pw_seed(task: tuple[Any, int]) -> dict[str, Any]:
+def _pw_seed(task: tuple[Any, int, tuple[str, ...]]) -> dict[str, Any]:
     from smile_sb3.experiments import playworld as pw
     from smile_sb3.experiments._common import task_seed
 
-    cfg, i = task
+    cfg, i, engines = task
     agent, _, _ = pw._develop(cfg, task_seed(cfg.base_seed, i, 0))
     out: dict[str, Any] = {"run": i, "n_skills": len(agent.options)}
-    for engine in ("python", "compiled"):
+    for engine in engines:
         c0, w0 = time.process_time(), time.perf_counter()
         res = {
             "q_learning": pw._stage_two(cfg, None, task_seed(cfg.base_seed, i, 1), engine),
@@ -237,20 +237,37 @@ def part_playworld(args: argparse.Namespace) -> dict[str, Any]:
 
     warm_up()
     cfg = PlayworldConfig(progress=False)
-    runs = run_tasks(_pw_seed, [(cfg, i) for i in range(args.pw_seeds)], 2, progress=False)
+    n_py = args.pw_python_seeds if args.pw_python_seeds is not None else args.pw_seeds
+    tasks = [
+        (cfg, i, ("python", "compiled") if i < n_py else ("compiled",))
+        for i in range(args.pw_seeds)
+    ]
+    runs = run_tasks(_pw_seed, tasks, 2, progress=False, chunksize=1)
     summary: dict[str, Any] = {"runs": runs}
     for engine in ("python", "compiled"):
-        cpu = sum(r[engine]["cpu_s"] for r in runs)
-        wall = sum(r[engine]["wall_s"] for r in runs)
-        q = np.mean([r[engine]["q_total"] for r in runs])
-        s = np.mean([r[engine]["smile_total"] for r in runs])
-        summary[engine] = {"cpu_s": cpu, "wall_s_sum": wall, "q_total": q, "smile_total": s}
-        print(
-            f"  stage two, {args.pw_seeds} seeds, {engine:8s}: CPU {cpu:8.1f} s (sum of the "
-            f"seeds' wall times {wall:8.1f} s); mean totals Q-learning {q:,.0f}, SMILe {s:,.0f}"
-        )
-    summary["speedup_cpu"] = summary["python"]["cpu_s"] / summary["compiled"]["cpu_s"]
-    print(f"  stage two speed-up (CPU time): {summary['speedup_cpu']:.0f}x", flush=True)
+        for subset, rs in (("all", [r for r in runs if engine in r]), ("common", runs[:n_py])):
+            if not rs or (subset == "common" and n_py == args.pw_seeds):
+                continue
+            cpu = sum(r[engine]["cpu_s"] for r in rs)
+            wall = sum(r[engine]["wall_s"] for r in rs)
+            q = np.mean([r[engine]["q_total"] for r in rs])
+            s = np.mean([r[engine]["smile_total"] for r in rs])
+            summary[f"{engine}_{subset}"] = {
+                "seeds": len(rs),
+                "cpu_s": cpu,
+                "wall_s_sum": wall,
+                "q_total": q,
+                "smile_total": s,
+            }
+            print(
+                f"  stage two, {len(rs)} seeds, {engine:8s}: CPU {cpu:8.1f} s (sum of the seeds' "
+                f"wall times {wall:8.1f} s); mean totals Q-learning {q:,.0f}, SMILe {s:,.0f}"
+            )
+    if n_py:
+        py = sum(r["python"]["cpu_s"] for r in runs[:n_py])
+        co = sum(r["compiled"]["cpu_s"] for r in runs[:n_py])
+        summary["speedup_cpu"] = py / co
+        print(f"  stage two speed-up on the same {n_py} seeds (CPU time): {py / co:.0f}x")
     return summary
 
 
@@ -265,6 +282,12 @@ def main() -> None:
     p.add_argument("--repeats", type=int, default=2)
     p.add_argument("--table1-args", default="", help="extra arguments of the Table 1 run")
     p.add_argument("--pw-seeds", type=int, default=5)
+    p.add_argument(
+        "--pw-python-seeds",
+        type=int,
+        default=None,
+        help="run the Python stage two on the first N seeds only (default: all)",
+    )
     p.add_argument("--json", default=None, help="also write the figures to this JSON file")
     args = p.parse_args()
     if args.out is None:

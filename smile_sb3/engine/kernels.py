@@ -41,13 +41,14 @@ def seed_state(seed: int) -> np.ndarray:
 
 
 @njit(cache=True, inline="always")
-def _uniform(rng: np.ndarray) -> float:
-    z = rng[0] + _GOLDEN
-    rng[0] = z
+def _uniform(st: np.uint64) -> tuple[float, np.uint64]:
+    """One SplitMix64 draw in [0, 1) and the next state (kept in a register by the caller)."""
+    st = st + _GOLDEN
+    z = st
     z = (z ^ (z >> _S30)) * _MIX1
     z = (z ^ (z >> _S27)) * _MIX2
     z = z ^ (z >> _S31)
-    return float(z >> _S11) * _INV53
+    return float(z >> _S11) * _INV53, st
 
 
 @njit(cache=True, inline="always")
@@ -58,17 +59,17 @@ def _step(
     indptr: np.ndarray,
     nxt: np.ndarray,
     cum: np.ndarray,
-    rng: np.ndarray,
-) -> int:
-    """Index of the sampled transition of ``(s, a)`` in the CSR arrays."""
+    st: np.uint64,
+) -> tuple[int, np.uint64]:
+    """Index of the sampled transition of ``(s, a)`` in the CSR arrays, and the RNG state."""
     r = s * n_prim + a
     k = indptr[r]
     hi = indptr[r + 1] - 1
     if k < hi:
-        u = _uniform(rng)
+        u, st = _uniform(st)
         while k < hi and u >= cum[k]:
             k += 1
-    return k
+    return k, st
 
 
 @njit(cache=True, inline="always")
@@ -82,13 +83,12 @@ def _max_avail(q: np.ndarray, avail: np.ndarray, o: int) -> float:
 
 @njit(cache=True)
 def _choose(
-    q: np.ndarray, avail: np.ndarray, o: int, eps: float, tie: int, n_prim: int, rng: np.ndarray
+    q: np.ndarray, avail: np.ndarray, o: int, explore: bool, tie: int, n_prim: int, y: float
 ) -> int:
-    """Epsilon-greedy over the available actions of ``o`` with the tie-break rule ``tie``."""
+    """A uniform draw (``explore``) or the greedy choice with the tie-break rule ``tie`` over
+    the available actions of ``o``; ``y``, the decision's second uniform number, picks."""
     n_act = q.shape[1]
-    x = _uniform(rng)
-    y = _uniform(rng)
-    if x < eps:
+    if explore:
         n = 0
         for b in range(n_act):
             if avail[o, b]:
@@ -191,11 +191,12 @@ def run_episodes(
     b_r = np.empty(cap_buf, dtype=np.float64)
     b_o2 = np.empty(cap_buf, dtype=np.int64)
     n_start = start_states.shape[0]
+    st = rng[0]
     for ep in range(episodes):
         # ----- reset
         k0 = 0
         if n_start > 1:
-            u = _uniform(rng)
+            u, st = _uniform(st)
             while k0 < n_start - 1 and u >= start_cum[k0]:
                 k0 += 1
         s = start_states[k0]
@@ -204,11 +205,13 @@ def run_episodes(
         ep_dec = 0
         term = False
         while True:
-            a = _choose(q, avail, o, eps, tie, n_prim, rng)
+            x, st = _uniform(st)
+            y, st = _uniform(st)
+            a = _choose(q, avail, o, x < eps, tie, n_prim, y)
             o0 = o
             trunc = False
             if a < n_prim:
-                t = _step(s, a, n_prim, indptr, nxt, cum, rng)
+                t, st = _step(s, a, n_prim, indptr, nxt, cum, st)
                 s = nxt[t]
                 ret = rew[t]
                 disc = gamma
@@ -233,12 +236,13 @@ def run_episodes(
                             err[1] = cur
                             err[2] = b - n_prim
                             err[3] = o
+                            rng[0] = st
                             return
                         cur = b - n_prim
                         stack[depth] = cur
                         depth += 1
                         b = policy[cur, o]
-                    t = _step(s, b, n_prim, indptr, nxt, cum, rng)
+                    t, st = _step(s, b, n_prim, indptr, nxt, cum, st)
                     s = nxt[t]
                     r = rew[t]
                     ret += disc * r
@@ -301,6 +305,7 @@ def run_episodes(
         lengths[ep] = ep_len
         decisions[ep] = ep_dec
         terminated[ep] = term
+    rng[0] = st
 
 
 @njit(cache=True)
@@ -367,6 +372,9 @@ def sample_steps(
 ) -> np.ndarray:
     """``n`` successor states of ``(s, a)`` drawn as the kernel draws them (for tests)."""
     out = np.empty(n, dtype=np.int64)
+    st = rng[0]
     for i in range(n):
-        out[i] = nxt[_step(s, a, n_prim, indptr, nxt, cum, rng)]
+        t, st = _step(s, a, n_prim, indptr, nxt, cum, st)
+        out[i] = nxt[t]
+    rng[0] = st
     return out
