@@ -16,7 +16,10 @@ Protocol (paper §4.1; `shared/ENVIRONMENTS.md`, "Table 1 protocol"):
    (``random``), with primitives + the SMILe options (``smile``) -- a fresh
    :class:`~smile_sb3.OptionQLearning` learns from scratch for ``episodes`` (100) episodes
    from the start corner on ``OptionsWrapper(TimeLimit(FourRoomEnv(goal=g), step_cap))``; the
-   sum of primitive steps over the episodes is recorded.
+   sum of primitive steps over the episodes is recorded. With ``engine="compiled"`` (the
+   default) the same learner runs on the compiled engine (:mod:`smile_sb3.engine`, the task's
+   ``TabularWorld`` and the options as arrays), in batches of tasks per worker process: the
+   same distribution of results, about 50 times faster; ``engine="python"`` runs the reference.
 3. *Report.* Mean and max over goals per development seed; the mean over seeds with a 95%
    bootstrap CI across seeds, the paper's numbers beside them, and the ratios to Q-learning;
    Fig. 3 (subgoal density over ``density_runs`` development runs) and learning curves.
