@@ -161,6 +161,12 @@ def _compare(ours: dict[str, Any], ref: dict[str, Any]) -> dict[str, Any]:
                 "compiled_in_python_ci": rlo <= r[k] <= rhi,
                 "cis_overlap": lo <= rhi and rlo <= hi,
             }
+        # per goal (mean over the development seeds), paired: compiled - python
+        d = np.asarray(ours["totals"][m], float).mean(0) - np.asarray(ref["totals"][m]).mean(0)
+        row["per_goal_difference"] = {
+            "mean": float(d.mean()),
+            "se": float(d.std(ddof=1) / np.sqrt(d.size)),
+        }
         rows[m] = row
     return rows
 
@@ -197,7 +203,13 @@ def part_table1(args: argparse.Namespace) -> dict[str, Any]:
         f"{ref['timing']['wall_s']:.0f} s wall ({ref['timing']['jobs']} jobs)"
     )
     for m, row in cmp_.items():
-        for k, v in row.items():
+        pg = row["per_goal_difference"]
+        print(
+            f"  {m:10s} per-goal totals, compiled - python (paired over goals): "
+            f"{pg['mean']:+.1f} +- {pg['se']:.1f} (1 s.e.)"
+        )
+        for k in ("mean", "max"):
+            v = row[k]
             print(
                 f"  {m:10s} {k:4s} compiled {v['compiled']:9.1f} [{v['compiled_ci'][0]:.0f}, "
                 f"{v['compiled_ci'][1]:.0f}]  python {v['python']:9.1f} [{v['python_ci'][0]:.0f}, "
