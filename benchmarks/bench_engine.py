@@ -258,7 +258,7 @@ def part_playworld(args: argparse.Namespace) -> dict[str, Any]:
     summary: dict[str, Any] = {"runs": runs}
     for engine in ("python", "compiled"):
         for subset, rs in (("all", [r for r in runs if engine in r]), ("common", runs[:n_py])):
-            if not rs or (subset == "common" and n_py == args.pw_seeds):
+            if not rs or (subset == "common" and (engine == "python" or n_py == args.pw_seeds)):
                 continue
             cpu = sum(r[engine]["cpu_s"] for r in rs)
             wall = sum(r[engine]["wall_s"] for r in rs)
