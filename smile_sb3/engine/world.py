@@ -129,6 +129,7 @@ class TabularWorld:
         ``tabular_description()``.
 
         Wrappers are ignored: give the step cap (``TimeLimit``) and the options to the learner.
+        A ``transition_matrix`` that takes ``sparse=True`` is asked for CSR.
 
         Raises:
             WorldDescriptionError: the env lacks one of the two methods, or the description
@@ -168,7 +169,7 @@ class TabularWorld:
         if unknown:
             raise ValueError(f"{name}.tabular_description() has unknown keys {sorted(unknown)}")
         world = cls(
-            base.transition_matrix(),
+            _transition_matrix(base),
             desc["reward"],
             desc["terminal"],
             desc["start"],
@@ -235,6 +236,17 @@ class TabularWorld:
 
 
 # --- validation helpers --------------------------------------------------------------------------
+def _transition_matrix(env: Any) -> Any:
+    """``env.transition_matrix()``, as CSR when it takes ``sparse=True`` (e.g. Playworld)."""
+    import inspect
+
+    try:
+        takes_sparse = "sparse" in inspect.signature(env.transition_matrix).parameters
+    except (TypeError, ValueError):
+        takes_sparse = False
+    return env.transition_matrix(sparse=True) if takes_sparse else env.transition_matrix()
+
+
 def _as_csr(P: Any) -> tuple[sp.csr_array, int, int]:
     if sp.issparse(P):
         m = sp.csr_array(P, dtype=np.float64)
