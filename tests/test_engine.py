@@ -42,6 +42,8 @@ def python_run(
     exploration_rate: float = 0.0,
     seed: int = 0,
     tie_break: str = "first",
+    interrupt: bool = False,
+    intra_option: bool = False,
     **kw: Any,
 ) -> OptionQLearning:
     inner = TimeLimit(env, step_cap) if step_cap else env
@@ -53,6 +55,8 @@ def python_run(
         gamma=GAMMA,
         seed=seed,
         tie_break=tie_break,
+        interrupt=interrupt,
+        intra_option=intra_option,
         **kw,
     )
     if q0 is not None:
@@ -73,6 +77,8 @@ def engine_run(
     exploration_rate: float = 0.0,
     seed: int = 0,
     tie_break: str = "first",
+    interrupt: bool = False,
+    intra_option: bool = False,
     **kw: Any,
 ) -> CompiledQLearning:
     model = CompiledQLearning(
@@ -85,6 +91,8 @@ def engine_run(
         step_cap=step_cap,
         max_option_steps=max_option_steps,
         tie_break=tie_break,
+        interrupt=interrupt,
+        intra_option=intra_option,
         **kw,
     )
     if q0 is not None:
@@ -601,7 +609,8 @@ def test_custom_option_kinds_are_refused_and_network_options_tabulated() -> None
     opts = OptionSet(2, 3, options=[Moody(np.array([1, 1, 0]), subgoal=2, n_actions=2)])
     with pytest.raises(TypeError, match="Moody.*Python path"):
         OptionArrays(opts, n_states=3)
-    from smile_sb3.smdp_dqn import SMDPDQN, NetworkOption
+    from smile_sb3.skills import NetworkOption
+    from smile_sb3.smdp_dqn import SMDPDQN
     from smile_sb3.spaces import StateIndexer
 
     env = gym.make("FrozenLake-v1")

@@ -12,6 +12,7 @@ from smile_sb3.engine import kernels
 from smile_sb3.engine.options import OptionArrays
 from smile_sb3.engine.world import TabularWorld
 from smile_sb3.options import OptionSet
+from smile_sb3.tabular import DEFAULT_MECHANISMS
 from smile_sb3.wrappers.options_wrapper import UnavailableOptionError, check_gamma
 
 __all__ = ["TIE_BREAKS", "CompiledQLearning", "EngineTask", "learn_many", "warm_up"]
@@ -71,6 +72,9 @@ class CompiledQLearning:
         tie_break: ``"random"`` (uniform among tied maxima), ``"primitives"`` (tied primitives
             first) or ``"first"`` (the lowest action id).
 
+    The mechanisms' defaults are ``OptionQLearning``'s (``smile_sb3.tabular.DEFAULT_MECHANISMS``);
+    ``**smile_sb3.tabular.PAPER_LITERAL`` gives the paper's learner.
+
     Example:
         >>> from smile_sb3.envs import FourRoomEnv
         >>> world = TabularWorld.from_env(FourRoomEnv(goal=103))
@@ -90,9 +94,9 @@ class CompiledQLearning:
         seed: int = 0,
         max_option_steps: int | None = 1000,
         step_cap: int | None = None,
-        interrupt: bool = False,
-        intra_option: bool = False,
-        tie_break: str = "random",
+        interrupt: bool = DEFAULT_MECHANISMS["interrupt"],
+        intra_option: bool = DEFAULT_MECHANISMS["intra_option"],
+        tie_break: str = DEFAULT_MECHANISMS["tie_break"],
     ) -> None:
         if not isinstance(world, TabularWorld):
             raise TypeError(f"world must be a TabularWorld, got {type(world).__name__}")
@@ -306,11 +310,20 @@ def learn_many(
         >>> [r["lengths"].shape for r in learn_many(tasks)]
         [(3,), (3,)]
     """
-    from smile_sb3.experiments._common import run_tasks
+    from concurrent.futures import ProcessPoolExecutor
 
-    if jobs != 1:
-        warm_up()
-    return run_tasks(_run_engine_task, list(tasks), jobs, desc="engine", progress=progress)
+    from tqdm.auto import tqdm
+
+    if isinstance(jobs, bool) or not isinstance(jobs, (int, np.integer)) or jobs < 1:
+        raise ValueError(f"jobs must be an int >= 1, got {jobs!r}")
+    tasks = list(tasks)
+    if jobs == 1 or len(tasks) <= 1:
+        return [_run_engine_task(t) for t in tqdm(tasks, disable=not progress)]
+    warm_up()  # compile (or load the cache) once, before the workers start
+    with ProcessPoolExecutor(max_workers=min(int(jobs), len(tasks))) as pool:
+        chunk = max(1, len(tasks) // (8 * int(jobs)))
+        results = pool.map(_run_engine_task, tasks, chunksize=chunk)
+        return list(tqdm(results, total=len(tasks), disable=not progress))
 
 
 def warm_up() -> float:

@@ -34,7 +34,7 @@ class OptionArrays:
     - ``availability[s, a]``: the actions available in ``s`` (primitives always; options in
       their initiation sets), as ``OptionsWrapper.availability``.
 
-    A :class:`~smile_sb3.smdp_dqn.NetworkOption` is tabulated: its :meth:`act` is asked once
+    A :class:`~smile_sb3.skills.NetworkOption` is tabulated: its :meth:`act` is asked once
     per state with that state's observation (it remembers its answer per state, so the
     wrapper gets the same answers). Other :class:`Option` subclasses that override ``act``,
     ``terminates`` or ``can_start`` are refused.

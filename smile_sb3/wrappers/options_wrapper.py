@@ -9,6 +9,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from smile_sb3._validation import check_gamma
 from smile_sb3.options import OptionSet
 from smile_sb3.spaces import StateIndexer
 
@@ -77,25 +78,6 @@ class UnavailableOptionError(ValueError):
         >>> issubclass(UnavailableOptionError, ValueError)
         True
     """
-
-
-def check_gamma(gamma: float, name: str = "gamma") -> float:
-    """Return ``gamma`` as a float if it lies in ``[0, 1)``; raise ``ValueError`` otherwise.
-
-    Example:
-        >>> check_gamma(0.9)
-        0.9
-        >>> check_gamma(1.0)
-        Traceback (most recent call last):
-        ...
-        ValueError: gamma must lie in [0, 1), got 1.0
-    """
-    if isinstance(gamma, bool) or not isinstance(gamma, (int, float, np.floating, np.integer)):
-        raise TypeError(f"{name} must be a float in [0, 1), got {gamma!r}")
-    g = float(gamma)
-    if not 0.0 <= g < 1.0:
-        raise ValueError(f"{name} must lie in [0, 1), got {gamma!r}")
-    return g
 
 
 class OptionActionSpace(spaces.Discrete):
@@ -414,7 +396,7 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         return self._obs, self._ret, self._term, self._trunc, info
 
     def _recorded_primitive(self, a: int) -> tuple[Any, float, bool, bool, dict[str, Any]]:
-        s = self.state
+        s = self._state if self._state is not None else self.state
         obs, r, term, trunc, info = self._inner_step(a)
         self._obs = obs
         s2 = self._state = self.indexer.index(obs)
@@ -425,10 +407,13 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         info["option_interrupted"] = False
         info["option_stop"] = "primitive"
         info["option_reward_sum"] = r
-        info["primitive_transitions"] = [PrimitiveTransition(s, a, r, s2, bool(term), ())]
+        term = bool(term)
+        info["primitive_transitions"] = [
+            _new_transition(PrimitiveTransition, (s, a, r, s2, term, ()))
+        ]
         if term or trunc:
             info["action_mask"] = self._current_mask()
-        return obs, r, bool(term), bool(trunc), info
+        return obs, r, term, bool(trunc), info
 
     def _stop_reason(self) -> str:
         """Why the option execution that just ended stopped (the precedence of the docs)."""
