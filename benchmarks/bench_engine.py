@@ -3,7 +3,8 @@
 Prints figures; not a test. Four parts (``--parts``, default all):
 
 1. ``speed``: primitive steps per second per core on Four-Room 13x13 (Table 1's task learner:
-   alpha 0.6, epsilon 0.2, gamma 0.95, 100 episodes, step cap 1000, failure 0.3), engine vs
+   alpha 0.6, epsilon 0.2, gamma 0.95, 100 episodes, step cap 1000, failure 0.3; the paper's
+   SMDP Q-learning, and with 4 options also OptionQLearning's default mechanisms), engine vs
    ``OptionQLearning`` on ``OptionsWrapper``, with no options and with 4 SMILe options (those of
    Table 1's development seed 0, or ``--options FILE``). The same goals for both (the engine
    with more seeds per goal, so that its run lasts long enough to time); the ratio is measured
@@ -12,8 +13,9 @@ Prints figures; not a test. Four parts (``--parts``, default all):
    does not depend on how busy the machine is; wall-clock rates are printed beside it.
 2. ``compile``: the kernels' first-call compile time (a fresh numba cache directory, in a new
    process) and the time to load them from the cache (a second process, same directory).
-3. ``table1``: ``smile-sb3 reproduce four-room --goals 1000 --seeds 5 --jobs 2`` (development
-   included; ``--table1-args`` adds options, e.g. ``"--density-runs 5"``), wall and CPU time
+3. ``table1``: ``smile-sb3 reproduce four-room --goals 1000 --seeds 5 --jobs 2 --paper-literal``
+   (the committed results' learner; development included; ``--table1-args`` adds options, e.g.
+   ``"--density-runs 5"``), wall and CPU time
    (user + system of the command and its workers), and the table compared with the committed
    ``benchmarks/results/four_room/results.json`` (the Python path): for each method, mean and
    max, whether each value lies in the other's 95% CI.
@@ -64,18 +66,16 @@ def _smile_options(path: str | None) -> Any:
     return OptionSet.from_bytes(bytes.fromhex(develop_smile(FourRoomConfig(), 0)["options"]))
 
 
-def _python_tasks(goals: list[int], options: Any, seeds: range) -> int:
-    from smile_sb3.experiments.four_room import FourRoomConfig, learn_goal
+def _python_tasks(cfg: Any, goals: list[int], options: Any, seeds: range) -> int:
+    from smile_sb3.experiments.four_room import learn_goal
 
-    cfg = FourRoomConfig()
     return sum(learn_goal(cfg, options, g, s)["steps"] for g in goals for s in seeds)
 
 
-def _engine_tasks(goals: list[int], options: Any, seeds: range) -> int:
+def _engine_tasks(cfg: Any, goals: list[int], options: Any, seeds: range) -> int:
     from smile_sb3.engine import OptionArrays
-    from smile_sb3.experiments.four_room import FourRoomConfig, goal_world, learn_goal_compiled
+    from smile_sb3.experiments.four_room import goal_world, learn_goal_compiled
 
-    cfg = FourRoomConfig()
     base = goal_world(cfg, None)
     arrays = OptionArrays(options, base.n_observations, base.n_actions)
     total = 0
@@ -94,20 +94,28 @@ def _timed(fn: Any, *args: Any) -> tuple[int, float, float]:
 
 def part_speed(args: argparse.Namespace) -> dict[str, Any]:
     from smile_sb3.engine import warm_up
+    from smile_sb3.experiments.four_room import FourRoomConfig
 
     warm_up()
+    paper = FourRoomConfig(paper_literal=True)  # SMDP Q-learning, options run to their end
+    default = FourRoomConfig()  # OptionQLearning's defaults: interruption, Macro-Q, prim. ties
     opts = _smile_options(args.options)
     rng = np.random.default_rng(0)
     goals = rng.choice(np.arange(1, 104), size=args.goals, replace=False).tolist()
     out: dict[str, Any] = {}
-    for label, o in (("no options", None), ("4 SMILe options", opts)):
+    rows = (
+        ("no options", None, paper),
+        ("4 SMILe options", opts, paper),
+        ("4 SMILe options, default mechanisms", opts, default),
+    )
+    for label, o, cfg in rows:
         best = {"python": (0.0, 0.0), "compiled": (0.0, 0.0)}
         for _ in range(args.repeats):
             for name, fn, seeds in (
                 ("python", _python_tasks, range(args.py_seeds)),
                 ("compiled", _engine_tasks, range(args.engine_seeds)),
             ):
-                steps, cpu, wall = _timed(fn, goals, o, seeds)
+                steps, cpu, wall = _timed(fn, cfg, goals, o, seeds)
                 cpu_rate, wall_rate = steps / cpu, steps / wall
                 if cpu_rate > best[name][0]:
                     best[name] = (cpu_rate, wall_rate)
@@ -120,7 +128,7 @@ def part_speed(args: argparse.Namespace) -> dict[str, Any]:
             "ratio": ratio,
         }
         print(
-            f"  {label:16s} python {best['python'][0]:12,.0f}/s   compiled "
+            f"  {label:36s} python {best['python'][0]:12,.0f}/s   compiled "
             f"{best['compiled'][0]:14,.0f}/s   ratio {ratio:6.1f}x   (per CPU second; wall: "
             f"{best['python'][1]:,.0f}/s vs {best['compiled'][1]:,.0f}/s)",
             flush=True,
@@ -184,6 +192,7 @@ def part_table1(args: argparse.Namespace) -> dict[str, Any]:
         "--jobs",
         "2",
         "--no-progress",
+        "--paper-literal",  # the learner of the committed results.json
         "--out",
         str(out),
         *shlex.split(args.table1_args),
@@ -248,7 +257,7 @@ def part_playworld(args: argparse.Namespace) -> dict[str, Any]:
     from smile_sb3.experiments.playworld import PlayworldConfig
 
     warm_up()
-    cfg = PlayworldConfig(progress=False)
+    cfg = PlayworldConfig(progress=False, paper_literal=True)  # the committed results' learner
     n_py = args.pw_python_seeds if args.pw_python_seeds is not None else args.pw_seeds
     tasks = [
         (cfg, i, ("python", "compiled") if i < n_py else ("compiled",))
