@@ -15,7 +15,7 @@ Prints figures; not a test.
    (interleaved repeats, best of each).
 
 Every task goes through :func:`run_task`, which takes ``--engine``: ``python`` (OptionQLearning)
-or ``compiled`` (the compiled engine of issue 10, once it exists).
+or ``compiled`` (the compiled engine, :mod:`smile_sb3.engine`).
 
 Run: ``python benchmarks/bench_learners.py [--goals 200] [--seeds 3] [--jobs 1]``
 (``--speed-only`` skips part 1; ``--json FILE`` also writes the figures as JSON).
@@ -40,7 +40,9 @@ from smile_sb3.experiments.four_room import (
     develop_random,
     develop_smile,
     draw_goals,
+    goal_world,
     learn_goal,
+    learn_goal_compiled,
 )
 from smile_sb3.options import OptionSet
 from smile_sb3.tabular import PAPER_LITERAL
@@ -62,9 +64,8 @@ def run_task(
     """Total primitive steps of one Table 1 task (``cfg``'s learner flags) on ``engine``."""
     if engine == "python":
         return int(learn_goal(cfg, options, goal, seed)["steps"])
-    raise NotImplementedError(
-        "--engine compiled: the compiled engine is issue 10; use --engine python"
-    )
+    world = goal_world(cfg, goal)
+    return int(learn_goal_compiled(cfg, options, world, seed)["steps"])
 
 
 _W: dict[str, Any] = {}
