@@ -49,15 +49,19 @@ from smile_sb3.experiments._common import (
     run_tasks,
     task_seed,
 )
+from smile_sb3.experiments._engine import ENGINES, check_engine, choose_engine
 from smile_sb3.options import OptionSet, atomic_write_bytes
+from smile_sb3.tabular import DEFAULT_MECHANISMS, PAPER_LITERAL
 
 __all__ = ["LEARNER_PRESETS", "CompareConfig", "add_cli", "format_tables", "run"]
 
 LEARNER_PRESETS: dict[str, dict[str, Any]] = {
-    "recommended": {"interrupt": True, "intra_option": True, "tie_break": "primitives"},
-    "paper-literal": {"interrupt": False, "intra_option": False, "tie_break": "random"},
+    "recommended": dict(DEFAULT_MECHANISMS),
+    "paper-literal": dict(PAPER_LITERAL),
 }
-"""Task-learner settings compared (``FourRoomConfig`` / ``PlayworldConfig`` fields)."""
+"""Task-learner settings compared (``FourRoomConfig`` / ``PlayworldConfig`` fields):
+``OptionQLearning``'s defaults (interruption, intra-option learning, primitive-first ties) and
+the paper's SMDP Q-learning with random ties."""
 
 _RULE_LABELS = {
     "smile": "SMILe (Eq. 1-2)",
@@ -111,6 +115,9 @@ class CompareConfig:
     """other FourRoomConfig fields, e.g. {"failure_prob": 0.1}"""
     playworld_kwargs: dict[str, Any] = dataclasses.field(default_factory=dict)
     """other PlayworldConfig fields, e.g. {"max_skills": 4}"""
+    engine: str = "compiled"
+    """task learners: 'compiled' (the numba engine; falls back to 'python', saying why) or
+    'python' (OptionsWrapper + OptionQLearning, the reference)"""
     diffusion: bool = True
     """compute the exact diffusion time of every option set"""
     figures: bool = True
@@ -151,6 +158,7 @@ class CompareConfig:
             if not isinstance(getattr(self, name), dict):
                 raise ValueError(f"{name} must be a dict, got {getattr(self, name)!r}")
         check_jobs(self.jobs)
+        check_engine(self.engine)
         for m in self.map_list():
             self.four_room(m, self.learner_list()[0]).validate()  # a bad map or field
 
@@ -167,6 +175,7 @@ class CompareConfig:
             "acquisition_episodes": self.acquisition_episodes,
             "subgoal_rule": rule,
             "density_runs": self.seeds,
+            "engine": self.engine,
             "progress": False,
             "figures": False,
         }
@@ -191,18 +200,43 @@ def _dev_task(task: tuple[fr.FourRoomConfig, int]) -> dict[str, Any]:
     return fr.develop_smile(cfg, dev)
 
 
-def _init_worker(sets: dict[tuple[str, str, int], str], goals: dict[str, list[int]]) -> None:
+def _init_worker(
+    sets: dict[tuple[str, str, int], str], goals: dict[str, list[int]], engines: dict[str, str]
+) -> None:
+    """Install the option sets (and, for the compiled engine, their arrays) once per worker."""
     _WORKER.clear()
     _WORKER["sets"] = {k: OptionSet.from_bytes(bytes.fromhex(v), str(k)) for k, v in sets.items()}
-    _WORKER["goals"] = goals
+    _WORKER.update(goals=goals, engines=engines, bases={}, arrays={}, worlds={})
+
+
+def _compiled(cfg: fr.FourRoomConfig, method: str, dev: int, goal: int) -> tuple[Any, Any]:
+    """The task's world and option arrays on the compiled engine (cached in the worker)."""
+    from smile_sb3.engine import OptionArrays
+
+    base = _WORKER["bases"].get(cfg.map)
+    if base is None:
+        base = _WORKER["bases"][cfg.map] = fr.goal_world(cfg, None)
+    key = (cfg.map, method, dev)
+    arrays = _WORKER["arrays"].get(key)
+    if arrays is None:
+        opts = None if method == _Q else _WORKER["sets"][key]
+        arrays = _WORKER["arrays"][key] = OptionArrays(opts, base.n_observations, base.n_actions)
+    world = _WORKER["worlds"].get((cfg.map, goal))
+    if world is None:
+        env = FourRoomEnv(cfg.map, cfg.failure_prob, goal=goal)
+        world = _WORKER["worlds"][(cfg.map, goal)] = base.with_env_task(env)
+    return world, arrays
 
 
 def _goal_task(task: tuple[fr.FourRoomConfig, str, int, int]) -> int:
     cfg, method, dev, gi = task
-    options = None if method == _Q else _WORKER["sets"][(cfg.map, method, dev)]
     mi = fr.METHODS.index("q_learning" if method == _Q else "smile")
     seed = task_seed(cfg.seed, fr._KEY_TASK, dev, gi, mi)
-    goal = _WORKER["goals"][cfg.map][gi]
+    goal = int(_WORKER["goals"][cfg.map][gi])
+    if _WORKER["engines"][cfg.map] == "compiled":
+        world, arrays = _compiled(cfg, method, dev, goal)
+        return int(fr.learn_goal_compiled(cfg, arrays, world, seed)["steps"])
+    options = None if method == _Q else _WORKER["sets"][(cfg.map, method, dev)]
     return int(fr.learn_goal(cfg, options, goal, seed)["steps"])
 
 
@@ -380,6 +414,19 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
     t_dev = time.perf_counter()
     # 2. tasks
     goals = {m: fr.draw_goals(cfg.four_room(m, learners[0])).tolist() for m in maps}
+    engines: dict[str, dict[str, Any]] = {}
+    for m in maps:
+        fc = cfg.four_room(m, learners[0])
+        engines[m] = choose_engine(
+            cfg.engine,
+            lambda fc=fc: fr.goal_world(fc, None),  # type: ignore[misc]
+            [OptionSet.from_bytes(bytes.fromhex(v)) for k, v in sets.items() if k[0] == m],
+            label=f"compare ({m})",
+        )
+    if any(e["used"] == "compiled" for e in engines.values()):
+        from smile_sb3.engine import warm_up
+
+        warm_up()  # compile once (or load the cache) before the workers start
     methods = (_Q, *rules)
     tasks = [
         (cfg.four_room(m, learner), meth, d, gi)
@@ -394,7 +441,7 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
         tasks,
         jobs,
         initializer=_init_worker,
-        initargs=(sets, goals),
+        initargs=(sets, goals, {m: e["used"] for m, e in engines.items()}),
         desc="tasks",
         progress=cfg.progress,
     )
@@ -445,6 +492,7 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
                     "progress": False,
                     **cfg.playworld_kwargs,
                     "subgoal_rule": r,
+                    "engine": cfg.engine,
                     **LEARNER_PRESETS[learner],
                 }
                 if "tasks" in kw:
@@ -477,6 +525,7 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
         "four_room": four,
         "diffusion_time": diffusion,
         "playworld": playworld,
+        "engine": engines,
     }
     if cfg.figures:
         plot_subgoals(results, out / "subgoals.png")
@@ -504,7 +553,7 @@ def add_cli(subparsers: Any) -> None:
         "task learner), learn the Table 1 tasks (and Playworld stage two) with them, and "
         "write results.json, table.md and subgoals.png to --out.",
     )
-    add_dataclass_args(p, CompareConfig)
+    add_dataclass_args(p, CompareConfig, overrides={"engine": {"choices": ENGINES}})
     p.set_defaults(func=_run_cli)
 
 
