@@ -29,6 +29,7 @@ __all__ = ["DEFAULT_MECHANISMS", "PAPER_LITERAL", "TIE_BREAKS", "OptionQLearning
 
 
 _RAND_BATCH = 8192
+_LEARNER_STREAM = 0x51E4  # the key of the learner's random stream beside the env's
 
 #: The values of ``OptionQLearning(tie_break=...)``.
 TIE_BREAKS = ("random", "primitives", "first")
@@ -255,7 +256,11 @@ class OptionQLearning:
         # Q rows are made on first use: memory and time in the states visited
         self._q: PerState = PerState(lambda s: row0.copy())
         self._n_rows = 0 if self.indexer.growing else self.indexer.n_states
-        self.rng = np.random.default_rng(seed)
+        # the learner's own stream: reset(seed=seed) seeds the env with the same number, and
+        # default_rng(seed) would then draw the very numbers the env draws (coupled streams)
+        self.rng = np.random.default_rng(
+            None if seed is None else np.random.SeedSequence([int(seed), _LEARNER_STREAM])
+        )
         self._u = _Uniforms(self.rng)
         self.num_timesteps = 0
         self.num_primitive_steps = 0

@@ -229,3 +229,16 @@ def test_q_rows_exist_for_visited_states_only_and_dense_views_agree(tmp_path: Pa
     assert 30 in model.visited_q()[0].tolist()
     model.save(tmp_path / "m")
     np.testing.assert_array_equal(OptionQLearning.load(tmp_path / "m", env).q_table, q2)
+
+
+def test_learner_stream_is_not_the_envs() -> None:
+    """reset(seed=s) seeds the env with s: the learner's generator must not replay its draws."""
+    import gymnasium as gym
+
+    env = gym.make("FrozenLake-v1")
+    model = OptionQLearning(env, seed=7)
+    env.reset(seed=7)
+    env_draws = env.unwrapped.np_random.random(16)
+    assert not np.allclose(model.rng.random(16), env_draws)
+    again = OptionQLearning(gym.make("FrozenLake-v1"), seed=7)
+    assert np.array_equal(again.rng.random(16), OptionQLearning(env, seed=7).rng.random(16))
