@@ -25,10 +25,15 @@ from smile_sb3._cli_common import (  # CLIError, make_env, ...: also importable 
     check_writable_dir,
     make_env,
 )
+from smile_sb3.discovery import SUBGOAL_RULES
 
 __all__ = ["build_parser", "main"]
 
-_REPRODUCE_MODULES = ("smile_sb3.experiments.four_room", "smile_sb3.experiments.playworld")
+_REPRODUCE_MODULES = (
+    "smile_sb3.experiments.four_room",
+    "smile_sb3.experiments.playworld",
+    "smile_sb3.experiments.compare",
+)
 _TOP_MODULES = ("smile_sb3.train",)
 LOCAL_INTEREST_CHOICES = ("smile", "entropy", "controllability")
 """The built-in measures of ``smile_sb3.interest.LOCAL_INTEREST`` (``--local-interest``)."""
@@ -84,6 +89,13 @@ def _add_develop(sub: Any) -> None:
         choices=LOCAL_INTEREST_CHOICES,
         help="local interest measure: smile (Eq. 1, default), entropy, controllability",
     )
+    p.add_argument(
+        "--subgoal-rule",
+        default=None,
+        choices=tuple(SUBGOAL_RULES),
+        help="how subgoals are chosen: smile (Eq. 1-2, the paper; default), betweenness, "
+        "eigenoptions, covering, random, hallways (Four-Room oracle); see smile_sb3.discovery",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--tensorboard", default=None, metavar="DIR", help="TensorBoard folder")
     p.add_argument(
@@ -127,6 +139,7 @@ def _run_develop(args: argparse.Namespace) -> int:
             "acquisition_episodes": args.acquisition_episodes,
             "interest_gamma": args.interest_gamma,
             "local_interest": args.local_interest,
+            "subgoal_rule": args.subgoal_rule,
         }.items()
         if v is not None
     }
@@ -178,13 +191,15 @@ def _run_develop(args: argparse.Namespace) -> int:
     atomic_write_bytes(out / "records.json", json.dumps(records, indent=1).encode())
     print(f"{len(options)} skills, subgoals {options.subgoals}")
     print(f"wrote {path} and {out / 'records.json'}")
-    if grid_layout(env) is not None and any(r.visited_interest for r in agent.records):
+    scored = any(r.visited_interest or r.visited_rule_scores for r in agent.records)
+    if grid_layout(env) is not None and scored:
+        what = "interest I" if agent.records[0].subgoal_rule == "smile" else "subgoal-rule score"
         png = out / "interest_map.png"
         plot_interest_maps(
             env,
             agent.records,
             png,
-            title=f"{args.env}: interest I per iteration (as numbered in records.json)",
+            title=f"{args.env}: {what} per iteration (as numbered in records.json)",
         )
         print(f"wrote {png}")
     return 0

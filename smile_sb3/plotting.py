@@ -159,17 +159,20 @@ def plot_interest_maps(
 
 
 def _record_row(r: Any) -> dict[str, Any]:
-    """``iteration``, ``subgoal`` and the dense ``interest`` (``None`` where unvisited) of a
-    record, an :class:`~smile_sb3.smile.IterationRecord` or its dict (sparse or older dense)."""
+    """``iteration``, ``subgoal`` and the dense ``interest`` (``None`` where unvisited; a
+    subgoal rule's score for rules other than SMILe's) of a record, an
+    :class:`~smile_sb3.smile.IterationRecord` or its dict (sparse or older dense)."""
     if not isinstance(r, dict):
-        return {"iteration": r.iteration, "subgoal": r.subgoal, "interest": r.interest}
+        r = r.to_dict()
     row = {"iteration": r["iteration"], "subgoal": r.get("subgoal")}
-    if r.get("visited_interest"):
+    # SMILe's interest, or the score of another subgoal rule (smile_sb3.discovery)
+    values = r.get("visited_interest") or r.get("visited_rule_scores")
+    if values:
         states = r["visited_states"]
         n = max(int(r.get("n_states", 0)), max(states, default=-1) + 1)
         dense: list[float | None] = [None] * n
-        for s, v in zip(states, r["visited_interest"]):
-            dense[int(s)] = float(v)
+        for s, v in zip(states, values):
+            dense[int(s)] = None if v is None else float(v)
         row["interest"] = dense
     else:
         row["interest"] = r.get("interest") or []

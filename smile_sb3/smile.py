@@ -24,12 +24,8 @@ from smile_sb3.callbacks.development import (
     DevelopmentCallbackList,
     DevelopmentProgressBar,
 )
-from smile_sb3.interest import (
-    choose_subgoal,
-    get_local_interest,
-    global_interest,
-    select_solver,
-)
+from smile_sb3.discovery import DiscoveryContext, get_subgoal_rule
+from smile_sb3.interest import get_local_interest, select_solver
 from smile_sb3.model import TransitionModel
 from smile_sb3.options import Option, OptionSet, OptionsFileError, atomic_write_bytes
 from smile_sb3.skills.base import AcquiredSkill, AcquisitionSettings, SkillLearner, SkillTask
@@ -41,7 +37,7 @@ __all__ = ["IterationRecord", "SMILe", "SkillLearner", "TabularSkillLearner"]
 
 CHECKPOINT_VERSION = 1
 _CUSTOM = "<custom callable>"
-_PHASE = {"babbling": 1, "acquisition": 2}
+_PHASE = {"babbling": 1, "acquisition": 2, "motivating": 3}
 
 
 @dataclass
@@ -88,12 +84,18 @@ class IterationRecord:
     """Number of states in the new option's initiation set."""
     seconds: dict[str, float] = field(default_factory=dict)
     """Wall time per phase (not part of determinism checks)."""
+    subgoal_rule: str = "smile"
+    """The subgoal rule that chose ``subgoal`` (see :mod:`smile_sb3.discovery`)."""
+    visited_rule_scores: list[float | None] = field(default_factory=list)
+    """For a rule other than ``"smile"``: its score at each of ``visited_states`` (``None``
+    where it gives none); the SMILe rule's scores are ``visited_interest``."""
 
     # --- dense views over all n_states states (built on access; large for large spaces) ---
     def dense(self, name: str) -> np.ndarray:
-        """``"babbling_counts"``, ``"local_interest"`` or ``"interest"`` over all states.
+        """``"babbling_counts"``, ``"local_interest"``, ``"interest"`` or ``"rule_scores"`` over
+        all states.
 
-        Counts and ``rho`` are 0 outside ``visited_states``, ``I`` is ``nan`` there.
+        Counts and ``rho`` are 0 outside ``visited_states``, ``I`` and scores are ``nan`` there.
 
         Example:
             >>> rec = IterationRecord(0, n_states=4, visited_states=[1, 3],
@@ -107,6 +109,11 @@ class IterationRecord:
             "babbling_counts": (self.visited_counts, 0, np.int64),
             "local_interest": (self.visited_local_interest, 0.0, np.float64),
             "interest": (self.visited_interest, np.nan, np.float64),
+            "rule_scores": (
+                [np.nan if v is None else v for v in self.visited_rule_scores],
+                np.nan,
+                np.float64,
+            ),
         }
         if name not in sparse:
             raise ValueError(f"name must be one of {sorted(sparse)}, got {name!r}")
@@ -179,6 +186,10 @@ class SMILe:
         babbling_episode_steps: decisions per babbling episode (at most).
         interest_gamma: gamma of Eq. 2, in ``[0, 1)``.
         local_interest: ``"smile"`` (Eq. 1), ``"entropy"``, ``"controllability"``, or a callable.
+        subgoal_rule: how the motivating phase chooses the subgoal: ``"smile"`` (the paper:
+            Eq. 1-2 with ``local_interest``), ``"betweenness"``, ``"eigenoptions"``,
+            ``"covering"``, ``"random"``, ``"hallways"`` (a Four-Room oracle), or a callable
+            ``(DiscoveryContext) -> RuleResult``; see :mod:`smile_sb3.discovery`.
         min_visits: a state is a subgoal candidate if it was left at least this often while
             babbling.
         min_prominence: flatness threshold; below it "no interesting state can be identified"
@@ -229,6 +240,7 @@ class SMILe:
         babbling_episode_steps: int = 1000,
         interest_gamma: float = 0.9,
         local_interest: str | Callable[..., np.ndarray] = "smile",
+        subgoal_rule: str | Callable[..., Any] = "smile",
         min_visits: int = 5,
         min_prominence: float = 0.02,
         max_repeated_babbling: int = 3,
@@ -315,6 +327,7 @@ class SMILe:
                 f"{type(learner).__name__}"
             )
         get_local_interest(local_interest)  # ValueError on an unknown name
+        get_subgoal_rule(subgoal_rule)  # ValueError on an unknown name
         self.env = env
         if seed is None:
             seed = int(np.random.SeedSequence().generate_state(1)[0])
@@ -323,6 +336,7 @@ class SMILe:
         self.babbling_episode_steps = int(babbling_episode_steps)
         self.interest_gamma = check_gamma(interest_gamma, "interest_gamma")
         self.local_interest = local_interest
+        self.subgoal_rule = subgoal_rule
         self.min_visits = int(min_visits)
         self.min_prominence = float(min_prominence)
         self.max_repeated_babbling = int(max_repeated_babbling)
@@ -371,7 +385,7 @@ class SMILe:
 
     def get_config(self) -> dict[str, Any]:
         cfg = {k: getattr(self, k) for k in self._CONFIG}
-        for key in ("local_interest", "initiation_rule"):
+        for key in ("local_interest", "initiation_rule", "subgoal_rule"):
             val = getattr(self, key)
             cfg[key] = val if isinstance(val, str) else _CUSTOM
         cfg["skill_learner"] = (
@@ -456,35 +470,79 @@ class SMILe:
         return model
 
     def motivate(self, model: TransitionModel, record: IterationRecord | None = None) -> int | None:
-        """The motivating phase: ``rho`` (local measure), ``I`` (Eq. 2), subgoal or ``None``."""
-        # everything on the states seen (left or entered), never on all n_states
+        """The motivating phase: the subgoal rule on the babbling model; a subgoal or ``None``.
+
+        Everything is computed on the states seen (left or entered), never on all states. With
+        the default ``subgoal_rule="smile"``: ``rho`` (local measure), ``I`` (Eq. 2), ``argmax I``
+        over the candidates, or ``None`` when ``I`` is flat.
+        """
         idx = model.states()
         Psub = model.matrix(idx)
-        measure = get_local_interest(self.local_interest)
         out_sub = model.out_counts(idx)
-        sub_ctx: dict[str, Any] = {"counts": out_sub}
+        context: dict[str, Any] = {}
         if self.local_interest not in ("smile", "entropy"):  # controllability and custom ones
-            sub_ctx["action_matrices"] = model.action_matrices(self.options.n_actions, idx)
-        rho_sub = np.asarray(measure(Psub, **sub_ctx), dtype=np.float64)
+            context["action_matrices"] = model.action_matrices(self.options.n_actions, idx)
+        rule_name = self.subgoal_rule if isinstance(self.subgoal_rule, str) else _CUSTOM
+        primitive_P = None
+        if rule_name in ("eigenoptions", _CUSTOM) and idx.size:
+            mats = model.action_matrices(self.options.n_actions, idx)[: self.options.n_primitive]
+            primitive_P = mats[0]
+            for Pa in mats[1:]:
+                primitive_P = primitive_P + Pa
+        pos = {int(s): i for i, s in enumerate(idx)}
+        known = [pos[s] for s in self.options.subgoals if s in pos]
+        it = len(self.options) if record is None else record.iteration
+        attempt = 0 if record is None else record.repeated_babbling
         solver = select_solver(Psub)
-        I_sub = global_interest(Psub, rho_sub, self.interest_gamma, method=solver)
-        cand = out_sub >= self.min_visits
-        exclude = []
-        if self.exclude_known_subgoals:
-            pos = {int(s): i for i, s in enumerate(idx)}
-            exclude = [pos[s] for s in self.options.subgoals if s in pos]
-        choice = choose_subgoal(I_sub, cand, self.interest_gamma, self.min_prominence, exclude)
-        subgoal = None if choice.subgoal is None else int(idx[choice.subgoal])
+        ctx = DiscoveryContext(
+            P=Psub,
+            counts=out_sub,
+            candidates=out_sub >= self.min_visits,
+            states=idx,
+            known_subgoals=tuple(known) if self.exclude_known_subgoals else (),
+            gamma=self.interest_gamma,
+            min_prominence=self.min_prominence,
+            local_interest=self.local_interest,
+            interest_context=context,
+            solver=solver,
+            primitive_P=primitive_P,
+            rng=np.random.default_rng(self._seed(it, "motivating", attempt)),
+            env=self.env,
+        )
+        result = get_subgoal_rule(self.subgoal_rule)(ctx)
+        local = result.subgoal
+        if local is not None and not (0 <= int(local) < idx.size):
+            raise ValueError(
+                f"subgoal_rule {rule_name!r} returned subgoal {local!r}, not a position in "
+                f"ctx.states (0 <= position < {idx.size})"
+            )
+        subgoal = None if local is None else int(idx[int(local)])
         if record is not None:
+            record.subgoal_rule = rule_name
             record.n_states = max(record.n_states, self._n_states(), model.n_states)
             record.visited_states = idx.tolist()
             record.visited_counts = out_sub.astype(np.int64).tolist()
-            record.visited_local_interest = rho_sub.tolist()
-            record.visited_interest = I_sub.tolist()
-            record.prominence = choice.prominence
+            scores = None if result.scores is None else np.asarray(result.scores, float)
+            if rule_name == "smile":
+                assert scores is not None and result.local_interest is not None
+                record.visited_local_interest = np.asarray(result.local_interest).tolist()
+                record.visited_interest = scores.tolist()
+                record.interest_solver = solver
+            else:
+                record.visited_local_interest = []
+                record.visited_interest = []
+                record.interest_solver = ""
+                record.visited_rule_scores = (
+                    [] if scores is None else [None if np.isnan(v) else float(v) for v in scores]
+                )
+            record.prominence = result.choice.prominence
             record.subgoal = subgoal
-            record.argmax_state = int(idx[int(np.argmax(I_sub))]) if idx.size else None
-            record.interest_solver = solver
+            if scores is not None and np.isfinite(scores).any():
+                record.argmax_state = int(
+                    idx[int(np.argmax(np.where(np.isnan(scores), -np.inf, scores)))]
+                )
+            else:
+                record.argmax_state = subgoal
         return subgoal
 
     def acquire(self, subgoal: int, seed: int, record: IterationRecord | None = None) -> Option:
@@ -713,7 +771,7 @@ class SMILe:
                 "resumed run equal to an uninterrupted one"
             )
         cfg.update(overrides)
-        for key in ("local_interest", "initiation_rule"):
+        for key in ("local_interest", "initiation_rule", "subgoal_rule"):
             if cfg.get(key) == _CUSTOM:
                 raise ValueError(
                     f"checkpoint {p} was made with a custom {key} (a callable, not saved): "

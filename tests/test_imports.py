@@ -53,6 +53,7 @@ FLOORS: list[tuple[str, ...]] = [
         "smile_sb3.spaces",
         "smile_sb3.model",
         "smile_sb3.interest",
+        "smile_sb3.discovery",
         "smile_sb3._validation",
         "smile_sb3._lock",
         "smile_sb3.plotting",
