@@ -4,8 +4,9 @@ DESIGN.md ("Dependency direction"): cli -> experiments -> smile -> skills -> wra
 smdp_dqn -> options -> spaces / model / interest. The modules it does not name sit here:
 ``train``, ``zoo`` and ``_cli_common`` beside the experiments (sub-commands of the CLI), the
 package's ``__init__`` (the facade users import) just above ``smile``, and ``_validation``,
-``_lock``, ``plotting``, ``envs`` and ``callbacks`` on the ground floor with ``spaces``; the compiled
-``engine`` (used by the experiments, built on ``tabular`` and ``wrappers``) below ``skills``.
+``_lock``, ``plotting``, ``envs`` and ``callbacks`` on the ground floor with ``spaces``; the
+compiled ``engine`` (used by the experiments, built on ``tabular`` and ``wrappers``) below
+``skills``.
 
 Every import counts, wherever it is written (module level or inside a function: a lazy import
 is an import), and so does a module name passed as a string to ``importlib.import_module``
