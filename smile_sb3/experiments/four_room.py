@@ -323,8 +323,11 @@ def draw_goals(cfg: FourRoomConfig) -> np.ndarray:
     return rng.choice(_free_goals(cfg, env), size=cfg.goals, replace=True).astype(np.int64)
 
 
-def develop_smile(cfg: FourRoomConfig, dev: int) -> dict[str, Any]:
+def develop_smile(cfg: FourRoomConfig, dev: int, until_flat: bool = False) -> dict[str, Any]:
     """SMILe development run ``dev``: ``cfg.skills`` options on the task-free Four-Room.
+
+    With ``until_flat=True`` SMILe develops until its interest function flattens, at most
+    ``cfg.skills`` options (``SMILe.develop(None, max_skills=cfg.skills)``).
 
     Returns:
         a JSON-able dict: ``subgoals``, per-iteration ``records`` summary, development
@@ -333,7 +336,10 @@ def develop_smile(cfg: FourRoomConfig, dev: int) -> dict[str, Any]:
     agent = SMILe(
         _dev_env(cfg), seed=task_seed(cfg.seed, _KEY_DEV_SMILE, dev), **cfg.smile_arguments()
     )
-    options = agent.develop(cfg.skills)
+    if until_flat:
+        options = agent.develop(None, max_skills=cfg.skills)
+    else:
+        options = agent.develop(cfg.skills)
     steps = sum(
         r.steps.get("babbling_primitive", 0) + r.steps.get("acquisition_primitive", 0)
         for r in agent.records

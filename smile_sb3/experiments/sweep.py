@@ -1,0 +1,752 @@
+"""Where SMILe's skills pay off: a sweep of the Table 1 protocol over learner and skill factors.
+
+``smile-sb3 reproduce sweep`` runs the Four-Room Table 1 protocol
+(:mod:`smile_sb3.experiments.four_room`) for every combination of the factors
+
+- ``learners``: the task learner, ``smdp`` (the paper's SMDP Q-learning, random ties),
+  ``interrupt`` (+ interruption), ``intra`` (+ intra-option learning), ``both`` (both, random
+  ties) and ``both_primitives`` (both, primitive-first ties: ``OptionQLearning``'s defaults);
+- ``epsilons``: the task learners' exploration rate;
+- ``initiations``: the options' initiation sets, ``most_visited`` (SMILe's rule) or ``all``
+  (every state but the subgoal; ``FourRoomConfig.initiation = "all"``);
+- ``terminations``: SMILe's ``option_termination``, ``subgoal`` (the paper) or ``learned``;
+- ``skills``: an integer (that many options) or ``flat`` (develop until the interest function
+  flattens, at most ``max_skills`` options; the Random baseline gets as many options as SMILe
+  found on the same development seed);
+
+on every map of ``maps``, with the three methods Q-learning, Random options and SMILe options.
+
+*Development* is shared: an option set depends on the map, the base seed, the termination, the
+skills and the development seed only (development runs with SMILe's exploration rate
+``development_exploration_rate``, whatever the task learner's), so the configurations that differ
+only in the task learner, epsilon or initiation rule (applied after development) use the same
+option bytes. Identical tasks (Q-learning does not depend on the option factors) run once.
+Tasks run on the compiled engine (falling back to the python reference, saying why).
+
+*Honest selection*: every configuration is run on the *selection* set (goals, development and
+task seeds from ``selection_seed``); the configurations are ranked by the criterion
+``SMILe/Q mean on criterion_map, ties by SMILe/Q max``, and the ``report_top`` best are run again
+on the *evaluation* set (``evaluation_seed``, 0: the seed of ``benchmarks/results``); the report
+gives the evaluation numbers, and ``results.json`` keeps the selection numbers that chose them.
+
+``--backend ray`` sends the same tasks to a Ray cluster (``--address``; a local Ray instance
+when none is given), with results byte-identical to the local process pool.
+
+Outputs in ``--out``: ``results.json`` (identical for every ``--jobs`` and backend),
+``table.md``, ``timing.json``.
+
+Command line::
+
+    smile-sb3 reproduce sweep --goals 100 --seeds 5 --jobs 2 --out runs/sweep
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import json
+import os
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from smile_sb3.envs import FourRoomEnv
+from smile_sb3.experiments import four_room as fr
+from smile_sb3.experiments._common import (
+    add_dataclass_args,
+    check_jobs,
+    dataclass_from_args,
+    run_tasks,
+    task_seed,
+)
+from smile_sb3.experiments._engine import ENGINES, check_engine, choose_engine
+from smile_sb3.experiments.compare import summarise
+from smile_sb3.options import OptionSet, atomic_write_bytes
+
+__all__ = [
+    "BACKENDS",
+    "LEARNERS",
+    "SweepConfig",
+    "add_cli",
+    "configurations",
+    "curve_summary",
+    "format_tables",
+    "rank",
+    "run",
+]
+
+LEARNERS: dict[str, dict[str, Any]] = {
+    "smdp": {"interrupt": False, "intra_option": False, "tie_break": "random"},
+    "interrupt": {"interrupt": True, "intra_option": False, "tie_break": "random"},
+    "intra": {"interrupt": False, "intra_option": True, "tie_break": "random"},
+    "both": {"interrupt": True, "intra_option": True, "tie_break": "random"},
+    "both_primitives": {"interrupt": True, "intra_option": True, "tie_break": "primitives"},
+}
+"""The task learners of the sweep (``FourRoomConfig`` fields ``interrupt``, ``intra_option``,
+``tie_break``): ``smdp`` is the paper's, ``both_primitives`` is ``OptionQLearning``'s default."""
+INITIATIONS = {"most_visited": "learned", "all": "all"}
+"""``initiations`` factor -> ``FourRoomConfig.initiation``."""
+TERMINATIONS = ("subgoal", "learned")
+BACKENDS = ("local", "ray")
+METHODS = fr.METHODS
+_Q = "q_learning"
+
+
+def _split(text: str) -> tuple[str, ...]:
+    return tuple(t.strip() for t in str(text).split(",") if t.strip())
+
+
+@dataclass
+class SweepConfig:
+    """Configuration of the factor sweep (``smile-sb3 reproduce sweep``)."""
+
+    maps: str = "13x13,10x10"
+    """comma-separated Four-Room maps"""
+    learners: str = "smdp,interrupt,intra,both,both_primitives"
+    """comma-separated task learners: smdp, interrupt, intra, both, both_primitives"""
+    epsilons: str = "0.05,0.2"
+    """comma-separated exploration rates of the task learners"""
+    initiations: str = "most_visited,all"
+    """comma-separated initiation rules: most_visited (SMILe's), all"""
+    terminations: str = "subgoal,learned"
+    """comma-separated option terminations (SMILe's option_termination): subgoal, learned"""
+    skills: str = "4,flat"
+    """comma-separated skill counts: integers or 'flat' (until the interest flattens)"""
+    max_skills: int = 12
+    """cap on the options of 'flat' development"""
+    goals: int = 100
+    """random goals per map and base seed"""
+    seeds: int = 5
+    """development seeds (confidence intervals across them)"""
+    episodes: int = 100
+    """learning episodes per goal"""
+    selection_seed: int = 1
+    """base seed of the selection set (goals, development, tasks)"""
+    evaluation_seed: int = 0
+    """base seed of the evaluation set (0: the one of benchmarks/results)"""
+    criterion_map: str = "10x10"
+    """map whose SMILe/Q mean (ties: max) ranks the configurations on the selection set"""
+    report_top: int = 3
+    """configurations (the best on the selection set) reported on the evaluation set"""
+    jobs: int = 1
+    """worker processes of the local backend (0: all CPUs); results do not depend on it"""
+    backend: str = "local"
+    """where tasks run: 'local' (a process pool of --jobs) or 'ray' (a Ray cluster)"""
+    address: str = ""
+    """Ray cluster address for --backend ray (empty: a local Ray instance)"""
+    out: str = "runs/sweep"
+    """output folder"""
+    development_exploration_rate: float = 0.2
+    """SMILe's exploration rate in development (shared by every task-learner epsilon)"""
+    babbling_episodes: int = 50
+    """babbling episodes per phase (SMILe's default)"""
+    acquisition_episodes: int = 200
+    """episodes of one skill acquisition (SMILe's default)"""
+    four_room_kwargs: dict[str, Any] = dataclasses.field(default_factory=dict)
+    """other FourRoomConfig fields, e.g. {"failure_prob": 0.1}"""
+    engine: str = "compiled"
+    """task learners: 'compiled' (falls back to 'python', saying why) or 'python'"""
+    progress: bool = True
+    """show progress bars"""
+
+    def learner_list(self) -> tuple[str, ...]:
+        return _split(self.learners)
+
+    def map_list(self) -> tuple[str, ...]:
+        return _split(self.maps)
+
+    def epsilon_list(self) -> tuple[float, ...]:
+        return tuple(float(x) for x in _split(self.epsilons))
+
+    def initiation_list(self) -> tuple[str, ...]:
+        return _split(self.initiations)
+
+    def termination_list(self) -> tuple[str, ...]:
+        return _split(self.terminations)
+
+    def skills_list(self) -> tuple[str, ...]:
+        return _split(self.skills)
+
+    def validate(self) -> None:
+        """Raise ``ValueError`` naming the first bad field."""
+
+        def choice(name: str, values: tuple[str, ...], allowed: Sequence[str]) -> None:
+            if not values or any(v not in allowed for v in values) or len(set(values)) < len(
+                values
+            ):
+                raise ValueError(
+                    f"{name} must be a comma-separated list of distinct values from "
+                    f"{', '.join(allowed)}, got {getattr(self, name)!r}"
+                )
+
+        choice("learners", self.learner_list(), tuple(LEARNERS))
+        choice("initiations", self.initiation_list(), tuple(INITIATIONS))
+        choice("terminations", self.termination_list(), TERMINATIONS)
+        try:
+            eps = self.epsilon_list()
+        except ValueError:
+            eps = ()
+        if not eps or any(not 0.0 <= e <= 1.0 for e in eps) or len(set(eps)) < len(eps):
+            raise ValueError(
+                "epsilons must be a comma-separated list of distinct numbers in [0, 1], got "
+                f"{self.epsilons!r}"
+            )
+        sk = self.skills_list()
+        if (
+            not sk
+            or any(s != "flat" and not (s.isdigit() and int(s) >= 1) for s in sk)
+            or len(set(sk)) < len(sk)
+        ):
+            raise ValueError(
+                "skills must be a comma-separated list of distinct integers >= 1 or 'flat', got "
+                f"{self.skills!r}"
+            )
+        maps = self.map_list()
+        if not maps or len(set(maps)) < len(maps):
+            raise ValueError(f"maps must name distinct Four-Room maps, got {self.maps!r}")
+        if self.criterion_map not in maps:
+            raise ValueError(
+                f"criterion_map must be one of the maps {', '.join(maps)}, got "
+                f"{self.criterion_map!r}"
+            )
+        for name in ("goals", "seeds", "episodes", "max_skills", "report_top"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
+        for name in ("selection_seed", "evaluation_seed"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
+        if self.selection_seed == self.evaluation_seed:
+            raise ValueError(
+                "selection_seed and evaluation_seed must differ (the selection set must not be "
+                f"the evaluation set), got {self.selection_seed} for both"
+            )
+        if self.backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {', '.join(BACKENDS)}, got {self.backend!r}")
+        if not isinstance(self.four_room_kwargs, dict):
+            raise ValueError(f"four_room_kwargs must be a dict, got {self.four_room_kwargs!r}")
+        check_jobs(self.jobs)
+        check_engine(self.engine)
+        for m in maps:
+            for s in sk:
+                self.four_room(m, 0, s).validate()  # a bad map, skill count or field
+
+    def four_room(
+        self,
+        map_name: str,
+        seed: int,
+        skills: str,
+        termination: str = "subgoal",
+        learner: str = "both_primitives",
+        epsilon: float | None = None,
+    ) -> fr.FourRoomConfig:
+        """The Table 1 configuration of one map, base seed and factor combination.
+
+        Development uses ``initiation="learned"``: the ``all`` rule is applied afterwards.
+        """
+        kw: dict[str, Any] = {
+            "goals": self.goals,
+            "seeds": self.seeds,
+            "seed": seed,
+            "episodes": self.episodes,
+            "skills": self.max_skills if skills == "flat" else int(skills),
+            "map": map_name,
+            "babbling_episodes": self.babbling_episodes,
+            "acquisition_episodes": self.acquisition_episodes,
+            "engine": self.engine,
+            "progress": False,
+            "figures": False,
+            "diffusion": False,
+        }
+        kw.update(self.four_room_kwargs)
+        kw.update(LEARNERS[learner])
+        kw["exploration_rate"] = (
+            self.development_exploration_rate if epsilon is None else float(epsilon)
+        )
+        kw["smile_kwargs"] = {
+            **kw.get("smile_kwargs", {}),
+            "exploration_rate": self.development_exploration_rate,
+            "option_termination": termination,
+        }
+        return fr.FourRoomConfig(**kw)
+
+    def results_config(self) -> dict[str, Any]:
+        d = dataclasses.asdict(self)
+        for k in ("jobs", "out", "progress", "backend", "address"):
+            d.pop(k)
+        d["learner_settings"] = {k: LEARNERS[k] for k in self.learner_list()}
+        return d
+
+
+def configurations(cfg: SweepConfig) -> list[dict[str, Any]]:
+    """Every factor combination, in a fixed order, each with its ``name``.
+
+    Example:
+        >>> cs = configurations(SweepConfig(learners="smdp", epsilons="0.2", initiations="all",
+        ...                                 terminations="subgoal", skills="4,flat"))
+        >>> [c["name"] for c in cs]
+        ['smdp|eps=0.2|init=all|term=subgoal|skills=4', 'smdp|eps=0.2|init=all|term=subgoal|skills=flat']
+    """
+    out = []
+    for learner, eps, init, term, sk in itertools.product(
+        cfg.learner_list(),
+        cfg.epsilon_list(),
+        cfg.initiation_list(),
+        cfg.termination_list(),
+        cfg.skills_list(),
+    ):
+        name = f"{learner}|eps={eps:g}|init={init}|term={term}|skills={sk}"
+        out.append(
+            {
+                "name": name,
+                "learner": learner,
+                "epsilon": eps,
+                "initiation": init,
+                "termination": term,
+                "skills": sk,
+            }
+        )
+    return out
+
+
+# --- backends ------------------------------------------------------------------------------------
+_RAY_STATE: dict[str, Any] = {}
+
+
+def _ray_chunk(
+    fn: Callable[[Any], Any],
+    initializer: Callable[..., None] | None,
+    initargs: tuple[Any, ...],
+    token: str,
+    chunk: list[Any],
+) -> list[Any]:
+    """Run ``chunk`` in a Ray worker (``initializer`` once per worker and call)."""
+    if initializer is not None and _RAY_STATE.get("token") != token:
+        initializer(*initargs)
+        _RAY_STATE["token"] = token
+    return [fn(t) for t in chunk]
+
+
+def _import_ray() -> Any:
+    try:
+        import ray
+    except ImportError as exc:  # pragma: no cover - depends on the environment
+        raise RuntimeError(
+            "backend='ray' needs Ray, which is not installed: pip install 'smile-sb3[ray]' "
+            "(or use backend='local')"
+        ) from exc
+    return ray
+
+
+class _Backend:
+    """Runs task lists locally (process pool) or on Ray; results in task order either way."""
+
+    def __init__(self, cfg: SweepConfig) -> None:
+        self.cfg = cfg
+        self.ray: Any = None
+        self.started = False
+        self.calls = 0
+        if cfg.backend == "ray":
+            self.ray = _import_ray()
+            if not self.ray.is_initialized():
+                self.ray.init(address=cfg.address or None, include_dashboard=False)
+                self.started = True
+
+    def map(
+        self,
+        fn: Callable[[Any], Any],
+        tasks: list[Any],
+        *,
+        initializer: Callable[..., None] | None = None,
+        initargs: tuple[Any, ...] = (),
+        desc: str = "",
+        chunksize: int | None = None,
+    ) -> list[Any]:
+        if self.ray is None:
+            return run_tasks(
+                fn,
+                tasks,
+                self.cfg.jobs,
+                initializer=initializer,
+                initargs=initargs,
+                desc=desc,
+                progress=self.cfg.progress,
+                chunksize=chunksize,
+            )
+        ray = self.ray
+        self.calls += 1
+        token = f"{os.getpid()}-{id(self)}-{self.calls}"
+        n_cpu = max(1, int(ray.cluster_resources().get("CPU", 1)))
+        cs = chunksize or max(1, min(64, len(tasks) // (8 * n_cpu)))
+        ref = ray.put(initargs)
+        remote = ray.remote(_ray_chunk)
+        futures = [
+            remote.remote(fn, initializer, ref, token, tasks[i : i + cs])
+            for i in range(0, len(tasks), cs)
+        ]
+        return [r for chunk in ray.get(futures) for r in chunk]
+
+    def close(self) -> None:
+        if self.started:
+            self.ray.shutdown()
+
+
+# --- tasks ---------------------------------------------------------------------------------------
+_WORKER: dict[str, Any] = {}
+
+
+def _dev_task(task: tuple[str, fr.FourRoomConfig, int, bool]) -> dict[str, Any]:
+    kind, fc, dev, flat = task
+    if kind == "smile":
+        return fr.develop_smile(fc, dev, until_flat=flat)
+    return fr.develop_random(fc, dev)
+
+
+def _init_worker(
+    sets: dict[tuple[Any, ...], str],
+    goals: dict[str, list[int]],
+    engines: dict[str, str],
+    sweep: SweepConfig,
+    seed: int,
+) -> None:
+    """Install the option sets, goals and engines of one phase (once per worker)."""
+    _WORKER.clear()
+    _WORKER["sets"] = {k: OptionSet.from_bytes(bytes.fromhex(v), str(k)) for k, v in sets.items()}
+    _WORKER.update(
+        goals=goals, engines=engines, sweep=sweep, seed=seed, cfgs={}, bases={}, arrays={}
+    )
+    _WORKER["worlds"] = {}
+
+
+def _goal_task(task: tuple[str, str, Any, str, float, int, int]) -> tuple[int, int, int, int]:
+    """One task: ``(steps, episode 1, sum of episodes 2-10, sum of the last 10 episodes)``."""
+    map_name, method, set_key, learner, eps, dev, gi = task
+    ck = (map_name, learner, eps)
+    fc = _WORKER["cfgs"].get(ck)
+    if fc is None:
+        fc = _WORKER["cfgs"][ck] = _WORKER["sweep"].four_room(
+            map_name, _WORKER["seed"], "1", "subgoal", learner, eps
+        )
+    seed = task_seed(_WORKER["seed"], fr._KEY_TASK, dev, gi, METHODS.index(method))
+    goal = int(_WORKER["goals"][map_name][gi])
+    options = None if set_key is None else _WORKER["sets"][set_key]
+    if _WORKER["engines"][map_name] == "compiled":
+        from smile_sb3.engine import OptionArrays
+
+        base = _WORKER["bases"].get(map_name)
+        if base is None:
+            base = _WORKER["bases"][map_name] = fr.goal_world(fc, None)
+        arrays = _WORKER["arrays"].get((map_name, set_key))
+        if arrays is None:
+            arrays = OptionArrays(options, base.n_observations, base.n_actions)
+            _WORKER["arrays"][(map_name, set_key)] = arrays
+        world = _WORKER["worlds"].get((map_name, goal))
+        if world is None:
+            env = FourRoomEnv(fc.map, fc.failure_prob, goal=goal)
+            world = _WORKER["worlds"][(map_name, goal)] = base.with_env_task(env)
+        res = fr.learn_goal_compiled(fc, arrays, world, seed)
+    else:
+        res = fr.learn_goal(fc, options, goal, seed)
+    lengths = [int(x) for x in res["lengths"]]
+    return (int(res["steps"]), lengths[0], sum(lengths[1:10]), sum(lengths[-10:]))
+
+
+# --- statistics ----------------------------------------------------------------------------------
+def curve_summary(parts: np.ndarray, episodes: int) -> dict[str, float]:
+    """The per-episode curve summary of one method from its task tuples.
+
+    Args:
+        parts: int array ``(..., 4)`` of ``(steps, episode 1, sum of episodes 2-10, sum of the
+            last 10 episodes)`` per task.
+        episodes: episodes per task.
+
+    Returns:
+        ``{"episode_1", "episodes_2_10", "last_10"}``: mean primitive steps per episode over the
+        tasks (``last_10``: episodes ``episodes - 9`` to ``episodes``; 91-100 at the default).
+
+    Example:
+        >>> curve_summary(np.array([[100, 40, 45, 10], [60, 20, 27, 20]]), 12)
+        {'episode_1': 30.0, 'episodes_2_10': 4.0, 'last_10': 1.5}
+    """
+    p = np.asarray(parts, dtype=np.float64).reshape(-1, 4)
+    n_mid = min(episodes, 10) - 1
+    return {
+        "episode_1": float(p[:, 1].mean()),
+        "episodes_2_10": float(p[:, 2].mean() / n_mid) if n_mid > 0 else float("nan"),
+        "last_10": float(p[:, 3].mean() / min(episodes, 10)),
+    }
+
+
+def rank(selection: dict[str, Any], criterion_map: str) -> list[str]:
+    """Configuration names, best first: SMILe/Q mean on ``criterion_map``, ties by the max.
+
+    Ties on both keep the order of :func:`configurations`.
+
+    Example:
+        >>> r = lambda mean, mx: {"m": {"summary": {"smile": {"ratio_mean": mean, "ratio_max": mx}}}}
+        >>> rank({"a": r(0.9, 1.2), "b": r(0.8, 1.5), "c": r(0.8, 1.1)}, "m")
+        ['c', 'b', 'a']
+    """
+    names = list(selection)
+
+    def key(i: int) -> tuple[float, float, int]:
+        s = selection[names[i]][criterion_map]["summary"]["smile"]
+        return (s["ratio_mean"], s["ratio_max"], i)
+
+    return [names[i] for i in sorted(range(len(names)), key=key)]
+
+
+# --- one phase -----------------------------------------------------------------------------------
+def _phase(
+    cfg: SweepConfig, backend: _Backend, seed: int, configs: list[dict[str, Any]], label: str
+) -> dict[str, Any]:
+    """Develop, run and summarise ``configs`` on every map with base seed ``seed``."""
+    maps = cfg.map_list()
+    # 1. development, shared by every configuration with the same (map, termination, skills)
+    dev_keys = sorted({(m, c["termination"], c["skills"]) for m in maps for c in configs})
+    smile_tasks = [
+        ("smile", cfg.four_room(m, seed, sk, term), d, sk == "flat")
+        for m, term, sk in dev_keys
+        for d in range(cfg.seeds)
+    ]
+    smile_devs = backend.map(_dev_task, smile_tasks, desc=f"{label}: SMILe development", chunksize=1)
+    random_tasks = []
+    for (kind, fc, d, _), res in zip(smile_tasks, smile_devs):
+        n = len(res["subgoals"])  # Random gets as many options as SMILe found
+        random_tasks.append(("random", dataclasses.replace(fc, skills=max(n, 1)), d, False))
+    random_devs = backend.map(
+        _dev_task, random_tasks, desc=f"{label}: Random development", chunksize=1
+    )
+    sets: dict[tuple[Any, ...], str] = {}
+    development: dict[str, Any] = {}
+    for i, (m, term, sk) in enumerate(dev_keys):
+        rows = []
+        for d in range(cfg.seeds):
+            k = i * cfg.seeds + d
+            for method, res in (("smile", smile_devs[k]), ("random", random_devs[k])):
+                for init, rule in INITIATIONS.items():
+                    opts = OptionSet.from_bytes(bytes.fromhex(res["options"]))
+                    fr._apply_initiation(dataclasses.replace(smile_tasks[k][1], initiation=rule), opts)
+                    sets[(m, method, term, sk, init, d)] = opts.to_bytes().hex()
+            rows.append(
+                {
+                    "smile_subgoals": smile_devs[k]["subgoals"],
+                    "random_subgoals": random_devs[k]["subgoals"],
+                    "flattened": smile_devs[k]["flattened"],
+                    "smile_primitive_steps": smile_devs[k]["primitive_steps"],
+                    "random_primitive_steps": random_devs[k]["primitive_steps"],
+                }
+            )
+        development[f"{m}|term={term}|skills={sk}"] = rows
+    # 2. tasks: each distinct task once
+    goals = {m: fr.draw_goals(cfg.four_room(m, seed, "1")).tolist() for m in maps}
+    engines: dict[str, dict[str, Any]] = {}
+    for m in maps:
+        fc = cfg.four_room(m, seed, "1")
+        engines[m] = choose_engine(
+            cfg.engine,
+            lambda fc=fc: fr.goal_world(fc, None),  # type: ignore[misc]
+            [OptionSet.from_bytes(bytes.fromhex(v)) for k, v in sets.items() if k[0] == m],
+            label=f"sweep ({m})",
+        )
+    if any(e["used"] == "compiled" for e in engines.values()):
+        from smile_sb3.engine import warm_up
+
+        warm_up()
+
+    def task_of(m: str, c: dict[str, Any], method: str, d: int, gi: int) -> tuple[Any, ...]:
+        sk = None if method == _Q else (m, method, c["termination"], c["skills"], c["initiation"], d)
+        return (m, method, sk, c["learner"], c["epsilon"], d, gi)
+
+    index: dict[tuple[Any, ...], int] = {}
+    for m in maps:
+        for c in configs:
+            for method in METHODS:
+                for d in range(cfg.seeds):
+                    for gi in range(cfg.goals):
+                        index.setdefault(task_of(m, c, method, d, gi), len(index))
+    tasks = list(index)
+    used = {k for t in tasks if (k := t[2]) is not None}
+    results = backend.map(
+        _goal_task,
+        tasks,
+        initializer=_init_worker,
+        initargs=(
+            {k: v for k, v in sets.items() if k in used},
+            goals,
+            {m: e["used"] for m, e in engines.items()},
+            cfg,
+            seed,
+        ),
+        desc=f"{label}: tasks",
+    )
+    table: dict[str, Any] = {}
+    for c in configs:
+        per_map: dict[str, Any] = {}
+        for m in maps:
+            parts = {
+                method: np.array(
+                    [
+                        [results[index[task_of(m, c, method, d, gi)]] for gi in range(cfg.goals)]
+                        for d in range(cfg.seeds)
+                    ],
+                    dtype=np.int64,
+                )
+                for method in METHODS
+            }
+            totals = {method: parts[method][..., 0].astype(np.float64) for method in METHODS}
+            per_map[m] = {
+                "summary": summarise(totals, seed),
+                "curves": {
+                    method: curve_summary(parts[method], cfg.episodes) for method in METHODS
+                },
+                "totals": {method: parts[method][..., 0].tolist() for method in METHODS},
+            }
+        table[c["name"]] = per_map
+    return {
+        "seed": seed,
+        "goals": goals,
+        "development": development,
+        "configurations": table,
+        "engine": engines,
+        "n_tasks": len(tasks),
+    }
+
+
+# --- report --------------------------------------------------------------------------------------
+def _ratio(r: dict[str, Any], key: str) -> str:
+    lo, hi = r[f"ratio_{key}_ci"]
+    return f"{r[f'ratio_{key}']:.3f} [{lo:.3f}, {hi:.3f}]"
+
+
+def format_tables(results: dict[str, Any]) -> str:
+    """Markdown: the evaluation table of the chosen configurations, then the selection ranking."""
+    cfg = results["config"]
+    lines = [
+        f"Sweep (Four-Room, {cfg['goals']} goals x {cfg['seeds']} development seeds, "
+        f"{cfg['episodes']} episodes). Ratios: method / Q-learning (per seed, then mean "
+        "[95% bootstrap CI across seeds]); wins: share of paired (seed, goal) tasks where SMILe "
+        "costs less than Q-learning; curves: mean primitive steps per episode (SMILe / Q).",
+        "",
+        f"Chosen on the selection set (base seed {cfg['selection_seed']}) by: "
+        f"{results['selection']['criterion']}; reported on the evaluation set (base seed "
+        f"{cfg['evaluation_seed']}).",
+    ]
+
+    def block(title: str, confs: dict[str, Any], names: list[str]) -> None:
+        nonlocal lines
+        lines += ["", f"### {title}", ""]
+        lines += [
+            "| Configuration | Map | SMILe/Q mean | SMILe/Q max | Random/Q mean | Random/Q max | "
+            "wins | ep 1 | ep 2-10 | last 10 |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for name in names:
+            for m, res in confs[name].items():
+                s, r, cu = res["summary"]["smile"], res["summary"]["random"], res["curves"]
+                cur = [
+                    f"{cu['smile'][k]:.0f} / {cu[_Q][k]:.0f}"
+                    for k in ("episode_1", "episodes_2_10", "last_10")
+                ]
+                lines.append(
+                    f"| {name} | {m} | {_ratio(s, 'mean')} | {_ratio(s, 'max')} | "
+                    f"{_ratio(r, 'mean')} | {_ratio(r, 'max')} | {100 * s['win_rate']:.1f}% | "
+                    + " | ".join(cur)
+                    + " |"
+                )
+
+    block(
+        f"Evaluation set (base seed {cfg['evaluation_seed']})",
+        results["evaluation"]["configurations"],
+        results["selection"]["chosen"],
+    )
+    block(
+        f"Selection set (base seed {cfg['selection_seed']}), ranked by the criterion",
+        results["selection"]["configurations"],
+        results["selection"]["ranking"],
+    )
+    return "\n".join(lines) + "\n"
+
+
+# --- the experiment ------------------------------------------------------------------------------
+def run(cfg: SweepConfig) -> dict[str, Any]:
+    """Run the sweep: every configuration on the selection set, the best on the evaluation set.
+
+    Writes ``results.json``, ``table.md`` and ``timing.json`` to ``cfg.out``.
+
+    Returns:
+        the results dict (that of ``results.json``, plus ``timing``).
+    """
+    cfg.validate()
+    t0 = time.perf_counter()
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    configs = configurations(cfg)
+    backend = _Backend(cfg)
+    try:
+        sel = _phase(cfg, backend, cfg.selection_seed, configs, "selection")
+        t_sel = time.perf_counter()
+        ranking = rank(sel["configurations"], cfg.criterion_map)
+        chosen = ranking[: cfg.report_top]
+        by_name = {c["name"]: c for c in configs}
+        ev = _phase(cfg, backend, cfg.evaluation_seed, [by_name[n] for n in chosen], "evaluation")
+    finally:
+        backend.close()
+    t_end = time.perf_counter()
+    criterion = (
+        f"smallest SMILe/Q mean on {cfg.criterion_map} (ties: smallest SMILe/Q max) on the "
+        "selection set"
+    )
+    sel.update(criterion=criterion, ranking=ranking, chosen=chosen)
+    results: dict[str, Any] = {
+        "experiment": "sweep",
+        "config": cfg.results_config(),
+        "configurations": configs,
+        "selection": sel,
+        "evaluation": ev,
+    }
+    atomic_write_bytes(out / "table.md", format_tables(results).encode())
+    atomic_write_bytes(out / "results.json", json.dumps(results, indent=1).encode())
+    timing = {
+        "backend": cfg.backend,
+        "jobs": check_jobs(cfg.jobs),
+        "wall_s": t_end - t0,
+        "selection_s": t_sel - t0,
+        "evaluation_s": t_end - t_sel,
+    }
+    atomic_write_bytes(out / "timing.json", json.dumps(timing, indent=1).encode())
+    results["timing"] = timing
+    return results
+
+
+# --- command line --------------------------------------------------------------------------------
+def add_cli(subparsers: Any) -> None:
+    """Register ``smile-sb3 reproduce sweep``."""
+    p = subparsers.add_parser(
+        "sweep",
+        help="where SMILe's skills pay off: the Table 1 protocol over learner and skill factors",
+        description="Run the Four-Room Table 1 protocol for every combination of the factors on "
+        "a selection set, pick the best by the stated criterion, report it on the evaluation "
+        "set; write results.json, table.md and timing.json to --out.",
+    )
+    add_dataclass_args(
+        p,
+        SweepConfig,
+        overrides={"engine": {"choices": ENGINES}, "backend": {"choices": BACKENDS}},
+    )
+    p.set_defaults(func=_run_cli)
+
+
+def _run_cli(args: Any) -> int:
+    cfg = dataclass_from_args(SweepConfig, args)
+    results = run(cfg)
+    print(format_tables(results), end="")
+    t = results["timing"]
+    print(f"\nwall time {t['wall_s']:.1f} s ({t['backend']} backend, {t['jobs']} jobs)")
+    print(f"wrote {Path(cfg.out) / 'results.json'}, table.md and timing.json")
+    return 0
