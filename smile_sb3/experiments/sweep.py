@@ -175,8 +175,10 @@ class SweepConfig:
         """Raise ``ValueError`` naming the first bad field."""
 
         def choice(name: str, values: tuple[str, ...], allowed: Sequence[str]) -> None:
-            if not values or any(v not in allowed for v in values) or len(set(values)) < len(
-                values
+            if (
+                not values
+                or any(v not in allowed for v in values)
+                or len(set(values)) < len(values)
             ):
                 raise ValueError(
                     f"{name} must be a comma-separated list of distinct values from "
@@ -289,8 +291,10 @@ def configurations(cfg: SweepConfig) -> list[dict[str, Any]]:
     Example:
         >>> cs = configurations(SweepConfig(learners="smdp", epsilons="0.2", initiations="all",
         ...                                 terminations="subgoal", skills="4,flat"))
-        >>> [c["name"] for c in cs]
-        ['smdp|eps=0.2|init=all|term=subgoal|skills=4', 'smdp|eps=0.2|init=all|term=subgoal|skills=flat']
+        >>> for c in cs:
+        ...     print(c["name"])
+        smdp|eps=0.2|init=all|term=subgoal|skills=4
+        smdp|eps=0.2|init=all|term=subgoal|skills=flat
     """
     out = []
     for learner, eps, init, term, sk in itertools.product(
@@ -335,7 +339,7 @@ def _ray_chunk(
 def _import_ray() -> Any:
     try:
         import ray
-    except ImportError as exc:  # pragma: no cover - depends on the environment
+    except ImportError as exc:
         raise RuntimeError(
             "backend='ray' needs Ray, which is not installed: pip install 'smile-sb3[ray]' "
             "(or use backend='local')"
@@ -488,7 +492,8 @@ def rank(selection: dict[str, Any], criterion_map: str) -> list[str]:
     Ties on both keep the order of :func:`configurations`.
 
     Example:
-        >>> r = lambda mean, mx: {"m": {"summary": {"smile": {"ratio_mean": mean, "ratio_max": mx}}}}
+        >>> def r(mean, mx):
+        ...     return {"m": {"summary": {"smile": {"ratio_mean": mean, "ratio_max": mx}}}}
         >>> rank({"a": r(0.9, 1.2), "b": r(0.8, 1.5), "c": r(0.8, 1.1)}, "m")
         ['c', 'b', 'a']
     """
@@ -514,9 +519,11 @@ def _phase(
         for m, term, sk in dev_keys
         for d in range(cfg.seeds)
     ]
-    smile_devs = backend.map(_dev_task, smile_tasks, desc=f"{label}: SMILe development", chunksize=1)
+    smile_devs = backend.map(
+        _dev_task, smile_tasks, desc=f"{label}: SMILe development", chunksize=1
+    )
     random_tasks = []
-    for (kind, fc, d, _), res in zip(smile_tasks, smile_devs):
+    for (_kind, fc, d, _), res in zip(smile_tasks, smile_devs):
         n = len(res["subgoals"])  # Random gets as many options as SMILe found
         random_tasks.append(("random", dataclasses.replace(fc, skills=max(n, 1)), d, False))
     random_devs = backend.map(
@@ -531,7 +538,9 @@ def _phase(
             for method, res in (("smile", smile_devs[k]), ("random", random_devs[k])):
                 for init, rule in INITIATIONS.items():
                     opts = OptionSet.from_bytes(bytes.fromhex(res["options"]))
-                    fr._apply_initiation(dataclasses.replace(smile_tasks[k][1], initiation=rule), opts)
+                    fr._apply_initiation(
+                        dataclasses.replace(smile_tasks[k][1], initiation=rule), opts
+                    )
                     sets[(m, method, term, sk, init, d)] = opts.to_bytes().hex()
             rows.append(
                 {
@@ -560,7 +569,9 @@ def _phase(
         warm_up()
 
     def task_of(m: str, c: dict[str, Any], method: str, d: int, gi: int) -> tuple[Any, ...]:
-        sk = None if method == _Q else (m, method, c["termination"], c["skills"], c["initiation"], d)
+        sk = (
+            None if method == _Q else (m, method, c["termination"], c["skills"], c["initiation"], d)
+        )
         return (m, method, sk, c["learner"], c["epsilon"], d, gi)
 
     index: dict[tuple[Any, ...], int] = {}
