@@ -681,6 +681,14 @@ def format_tables(results: dict[str, Any]) -> str:
         results["selection"]["configurations"],
         results["selection"]["ranking"],
     )
+    for phase in ("evaluation", "selection"):
+        dev = results[phase]["development"]
+        lines += ["", f"Development, {phase} set (SMILe options per seed; flattened: seeds)", ""]
+        lines += ["| Development key | options per seed | flattened |", "|---|---|---|"]
+        for key, rows in dev.items():
+            n = [len(r["smile_subgoals"]) for r in rows]
+            flat = sum(bool(r["flattened"]) for r in rows)
+            lines.append(f"| {key} | {', '.join(map(str, n))} | {flat} of {len(rows)} |")
     return "\n".join(lines) + "\n"
 
 
