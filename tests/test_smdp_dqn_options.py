@@ -315,9 +315,9 @@ def test_intra_option_and_interrupt_round_trip_save_load(tmp_path: Path) -> None
 
 
 def test_configuration_errors() -> None:
-    with pytest.raises(TypeError, match="interrupt must be True or False"):
+    with pytest.raises(TypeError, match="interrupt must be True, False or None"):
         linear_model(chain_env(), interrupt="yes")
-    with pytest.raises(TypeError, match="intra_option must be True or False"):
+    with pytest.raises(TypeError, match="intra_option must be True, False or None"):
         linear_model(chain_env(), intra_option=1)
     with pytest.raises(ValueError, match="optimize_memory_usage"):
         linear_model(

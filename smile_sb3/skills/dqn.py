@@ -539,6 +539,10 @@ class DQNSkillLearner:
             "exploration_fraction": exploration_fraction,
             "exploration_initial_eps": exploration_initial_eps,
             "exploration_final_eps": exploration_final_eps,
+            # Options run to their end and only SMDP transitions are learnt (SMDPDQN's automatic
+            # default would switch both on once there are options); dqn_kwargs may say otherwise.
+            "interrupt": False,
+            "intra_option": False,
             **dqn_kwargs,
         }
         self.last_model: SMDPDQN | None = None

@@ -206,22 +206,28 @@ class SMDPDQN(DQN):
         verbose: int = 0,
         seed: int | None = None,
         device: th.device | str = "auto",
-        interrupt: bool = False,
-        intra_option: bool = False,
+        interrupt: bool | None = None,
+        intra_option: bool | None = None,
         _init_setup_model: bool = True,
     ) -> None:
         _validate_smdp_args(gamma, n_steps)
         for name, flag in (("interrupt", interrupt), ("intra_option", intra_option)):
-            if not isinstance(flag, (bool, np.bool_)):
-                raise TypeError(f"{name} must be True or False, got {flag!r}")
+            if flag is not None and not isinstance(flag, (bool, np.bool_)):
+                raise TypeError(f"{name} must be True, False or None (auto), got {flag!r}")
         if intra_option and optimize_memory_usage:
             raise ValueError(
                 "intra_option=True cannot be combined with optimize_memory_usage=True (the "
                 "memory-efficient buffer reads each next observation from the following row, "
                 "which intra-option transitions do not keep); set one of them to False"
             )
-        self.interrupt = bool(interrupt)
-        self.intra_option = bool(intra_option)
+        # The resolved flags (None until _setup_model resolves them from the env) and which
+        # ones follow the env (None given). A model being loaded keeps the file's flags: files
+        # from before the automatic default hold explicit bools and no ``_auto_option_flags``.
+        self.interrupt: bool | None = None if interrupt is None else bool(interrupt)
+        self.intra_option: bool | None = None if intra_option is None else bool(intra_option)
+        self._auto_option_flags = (
+            (interrupt is None, intra_option is None) if _init_setup_model else (False, False)
+        )
         # The interrupt hook (a CPU copy of q_net) and whether it is installed in self.env.
         self._interrupt_hook: QNetworkInterrupt | None = None
         self._interrupt_installed = False
@@ -293,6 +299,11 @@ class SMDPDQN(DQN):
                 f"policy must be a MaskableDQNPolicy (or one of {sorted(self.policy_aliases)}), "
                 f"got {self.policy_class.__name__}"
             )
+        # Resolve the automatic flags before the buffer is built (intra_option sets its layout).
+        if self.interrupt is None:
+            self.interrupt = self._option_flag_supported("interrupt")
+        if self.intra_option is None:
+            self.intra_option = self._option_flag_supported("intra_option")
         if self.intra_option and self.replay_buffer is None:
             # One column: each env adds a variable number of transitions per decision.
             self.replay_buffer = self.replay_buffer_class(
@@ -332,6 +343,10 @@ class SMDPDQN(DQN):
         self._last_action_masks = None
         self._interrupt_installed = False
         self._intra_tables = {}
+        # An automatic interrupt follows the new env; intra_option stays as the replay buffer
+        # was built (its layout depends on it).
+        if self._auto_option_flags[0]:
+            self.interrupt = self._option_flag_supported("interrupt")
 
     def _setup_learn(
         self,
@@ -362,33 +377,62 @@ class SMDPDQN(DQN):
 
     # ------------------------------------------- interruption and intra-option learning
 
+    def _option_env_problem(self, interrupt: bool) -> str | None:
+        """Why the env cannot serve the option flags (None: it can), for the messages."""
+        env = self.env
+        if env is None:
+            return "needs an env"
+        for method in ("set_interrupt", "set_record_primitives", "indexer", "availability"):
+            if not env.has_attr(method):
+                return (
+                    f"needs smile_sb3.OptionsWrapper envs, but the env has no '{method}': wrap "
+                    "each env in OptionsWrapper(env, options, gamma)"
+                )
+        space = env.get_attr("indexer", indices=[0])[0].space
+        if space != self.observation_space:
+            return (
+                f"needs the OptionsWrapper's observations ({space}) to be the model's "
+                f"({self.observation_space}): put observation-changing wrappers below the "
+                "OptionsWrapper, not above it"
+            )
+        vec_normalize = self._vec_normalize_env
+        if interrupt and vec_normalize is not None and vec_normalize.norm_obs:
+            return (
+                "cannot be used with VecNormalize(norm_obs=True): the hook inside each env sees "
+                "unnormalized observations; use norm_obs=False"
+            )
+        return None
+
+    def _option_flag_supported(self, name: str) -> bool:
+        """The automatic value of ``interrupt`` / ``intra_option`` for the current env.
+
+        True where the env is OptionsWrapper envs with at least one option that the flag can
+        use (observations the network's; for ``interrupt`` no ``VecNormalize(norm_obs=True)``,
+        for ``intra_option`` no ``optimize_memory_usage``), False otherwise.
+        """
+        env = self.env
+        if env is None or not env.has_attr("n_primitive"):
+            return False
+        n_actions = int(self.action_space.n)  # type: ignore[attr-defined]
+        if int(env.get_attr("n_primitive", indices=[0])[0]) >= n_actions:
+            return False  # no options: nothing to interrupt or to learn inside
+        if name == "intra_option" and self.optimize_memory_usage:
+            return False
+        return self._option_env_problem(interrupt=name == "interrupt") is None
+
     def _check_option_env(self) -> None:
         """Raise ValueError unless the env is OptionsWrapper envs that the flags can use."""
         flags = " and ".join(
             f"{name}=True" for name in ("interrupt", "intra_option") if getattr(self, name)
         )
-        env = self.env
-        if env is None:
-            raise ValueError(f"{flags} needs an env")
-        for method in ("set_interrupt", "set_record_primitives", "indexer", "availability"):
-            if not env.has_attr(method):
-                raise ValueError(
-                    f"{flags} needs smile_sb3.OptionsWrapper envs, but the env has no "
-                    f"'{method}': wrap each env in OptionsWrapper(env, options, gamma)"
+        problem = self._option_env_problem(interrupt=bool(self.interrupt))
+        if problem is not None:
+            if self._auto_option_flags[1] and self.intra_option:
+                problem += (
+                    " (intra_option=None was resolved to True on the env the model was built "
+                    "with; pass intra_option=False for an env without options)"
                 )
-        space = env.get_attr("indexer", indices=[0])[0].space
-        if space != self.observation_space:
-            raise ValueError(
-                f"{flags} needs the OptionsWrapper's observations ({space}) to be the model's "
-                f"({self.observation_space}): put observation-changing wrappers below the "
-                "OptionsWrapper, not above it"
-            )
-        vec_normalize = self._vec_normalize_env
-        if self.interrupt and vec_normalize is not None and vec_normalize.norm_obs:
-            raise ValueError(
-                "interrupt=True cannot be used with VecNormalize(norm_obs=True): the hook "
-                "inside each env sees unnormalized observations; use norm_obs=False"
-            )
+            raise ValueError(f"{flags} {problem}")
 
     def interrupt_hook(self, n_primitive: int | None = None) -> QNetworkInterrupt:
         """A new interrupt hook with a CPU copy of the current online Q-network.
