@@ -83,7 +83,9 @@ def test_none_resolves_off_where_the_flag_cannot_work() -> None:
     m.learn(20)
     # The memory-efficient buffer rules out intra-option transitions only.
     lean = model(
-        chain(), optimize_memory_usage=True, replay_buffer_kwargs={"handle_timeout_termination": False}
+        chain(),
+        optimize_memory_usage=True,
+        replay_buffer_kwargs={"handle_timeout_termination": False},
     )
     assert (lean.interrupt, lean.intra_option) == (True, False)
 

@@ -477,7 +477,9 @@ class DQNSkillLearner:
         device: torch device for training (the option itself runs on the CPU).
         verbose: SB3 verbosity.
         progress_bar: a progress bar per skill.
-        **dqn_kwargs: other :class:`~smile_sb3.smdp_dqn.SMDPDQN` arguments.
+        **dqn_kwargs: other :class:`~smile_sb3.smdp_dqn.SMDPDQN` arguments. ``interrupt`` and
+            ``intra_option`` are ``False`` here unless given (options run to their end while a
+            skill is acquired, as in the paper), not SMDPDQN's automatic ``None``.
 
     Raises:
         ValueError: if ``total_timesteps < 1``.

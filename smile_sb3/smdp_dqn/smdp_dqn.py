@@ -119,6 +119,13 @@ class SMDPDQN(DQN):
     they were taken, same capacity ``buffer_size``), and ``optimize_memory_usage`` is not
     supported.
 
+    Defaults of ``interrupt`` and ``intra_option``: ``None`` switches both on for an env with
+    options (``benchmarks/bench_smdp_dqn.py``, 10 seeds on Four-Room with SMILe's options:
+    11,738 primitive steps to the success threshold with both on, 20,847 with both off, DQN on
+    primitives 11,000) and off for an env without options (nothing to interrupt or to learn
+    inside). ``model.interrupt`` and ``model.intra_option`` hold the resolved bools; a saved
+    model keeps them (and whether they follow the env).
+
     Args:
         policy: Policy class or alias (``"MlpPolicy"``, ``"CnnPolicy"``, ``"MultiInputPolicy"``);
             must be a :class:`~smile_sb3.smdp_dqn.policies.MaskableDQNPolicy`.
@@ -149,8 +156,13 @@ class SMDPDQN(DQN):
         seed: Seed for the pseudo-random generators.
         device: Torch device (``"auto"``, ``"cpu"``, ``"cuda"``).
         interrupt: Interrupt running options where the Q-network values another available
-            action more (see above).
-        intra_option: Also learn from the primitive steps inside options (see above).
+            action more (see above). ``None`` (default): on where the env is
+            :class:`~smile_sb3.OptionsWrapper` envs with at least one option that it can use
+            (observations the network's, no ``VecNormalize(norm_obs=True)``), off otherwise;
+            resolved at construction and again by :meth:`set_env`.
+        intra_option: Also learn from the primitive steps inside options (see above). ``None``
+            (default): on under the same condition (and without ``optimize_memory_usage``),
+            resolved once, when the replay buffer is built (its layout depends on it).
         _init_setup_model: Build the networks now (False when loading).
 
     Raises:
@@ -166,6 +178,8 @@ class SMDPDQN(DQN):
         >>> from smile_sb3.smdp_dqn import SMDPDQN
         >>> model = SMDPDQN("MlpPolicy", gym.make("CartPole-v1"), learning_starts=50, seed=0)
         >>> model = model.learn(total_timesteps=200)
+        >>> model.interrupt, model.intra_option  # None resolved: CartPole has no options
+        (False, False)
         >>> action, _ = model.predict(model.env.reset(), deterministic=True)
 
         With options: ``SMDPDQN("MlpPolicy", OptionsWrapper(env, options, gamma=0.95))``, and
