@@ -37,7 +37,17 @@ def test_smdp_dqn_flags_reach_the_model_and_its_file(
         hyperparams={"learning_starts": 20},
         interrupt=False,
     )
-    assert result.model.interrupt is False and result.model.intra_option is False
+    # --no-interrupt alone: intra_option keeps SMDPDQN's default, on for an env with options.
+    assert result.model.interrupt is False and result.model.intra_option is True
+    default = train(
+        "smdp-dqn", ENV, 60, options=str(options_file), hyperparams={"learning_starts": 20}
+    )
+    assert default.model.interrupt is True and default.model.intra_option is True
+    args = [*BASE, "--algo", "smdp-dqn", "--options", str(options_file), "--no-interrupt"]
+    args += ["--no-intra-option", "--hyperparams", "learning_starts=40", "--eval-episodes", "1"]
+    assert main([*args, "--save", str(tmp_path / "off")]) == 0, capsys.readouterr().err
+    off = SMDPDQN.load(tmp_path / "off.zip", device="cpu")
+    assert off.interrupt is False and off.intra_option is False
 
 
 def test_q_flags_reach_the_model(options_file: Path) -> None:

@@ -6,7 +6,8 @@
 # SMDPDQN's option-learning keys are accepted here and with --hyperparams, e.g.
 #   --hyperparams interrupt:True intra_option:True
 # (interrupt: the Q-network stops options where another action is worth more; intra_option: the
-# primitive steps inside options also enter the replay buffer). Unset, SMDPDQN's defaults apply.
+# primitive steps inside options also enter the replay buffer). Unset, SMDPDQN's defaults apply
+# (both on when --options gives at least one option, off without options).
 smile_sb3/FourRoom-v0: &fourroom
   n_timesteps: !!float 5e4
   policy: 'MlpPolicy'
