@@ -412,8 +412,8 @@ class SMDPDQN(DQN):
         vec_normalize = self._vec_normalize_env
         if interrupt and vec_normalize is not None and vec_normalize.norm_obs:
             return (
-                "cannot be used with VecNormalize(norm_obs=True): the hook inside each env sees "
-                "unnormalized observations; use norm_obs=False"
+                "interrupt=True cannot be used with VecNormalize(norm_obs=True): the hook "
+                "inside each env sees unnormalized observations; use norm_obs=False"
             )
         return None
 
@@ -446,7 +446,7 @@ class SMDPDQN(DQN):
                     " (intra_option=None was resolved to True on the env the model was built "
                     "with; pass intra_option=False for an env without options)"
                 )
-            raise ValueError(f"{flags} {problem}")
+            raise ValueError(problem if problem.startswith("interrupt=") else f"{flags} {problem}")
 
     def interrupt_hook(self, n_primitive: int | None = None) -> QNetworkInterrupt:
         """A new interrupt hook with a CPU copy of the current online Q-network.
