@@ -477,7 +477,9 @@ class DQNSkillLearner:
         device: torch device for training (the option itself runs on the CPU).
         verbose: SB3 verbosity.
         progress_bar: a progress bar per skill.
-        **dqn_kwargs: other :class:`~smile_sb3.smdp_dqn.SMDPDQN` arguments.
+        **dqn_kwargs: other :class:`~smile_sb3.smdp_dqn.SMDPDQN` arguments. ``interrupt`` and
+            ``intra_option`` are ``False`` here unless given (options run to their end while a
+            skill is acquired, as in the paper), not SMDPDQN's automatic ``None``.
 
     Raises:
         ValueError: if ``total_timesteps < 1``.
@@ -539,6 +541,10 @@ class DQNSkillLearner:
             "exploration_fraction": exploration_fraction,
             "exploration_initial_eps": exploration_initial_eps,
             "exploration_final_eps": exploration_final_eps,
+            # Options run to their end and only SMDP transitions are learnt (SMDPDQN's automatic
+            # default would switch both on once there are options); dqn_kwargs may say otherwise.
+            "interrupt": False,
+            "intra_option": False,
             **dqn_kwargs,
         }
         self.last_model: SMDPDQN | None = None
