@@ -203,29 +203,10 @@ def _dev_task(task: tuple[fr.FourRoomConfig, int]) -> dict[str, Any]:
 def _init_worker(
     sets: dict[tuple[str, str, int], str], goals: dict[str, list[int]], engines: dict[str, str]
 ) -> None:
-    """Install the option sets (and, for the compiled engine, their arrays) once per worker."""
+    """Install the option sets once per worker (engine arrays and worlds are cached on use)."""
     _WORKER.clear()
     _WORKER["sets"] = {k: OptionSet.from_bytes(bytes.fromhex(v), str(k)) for k, v in sets.items()}
-    _WORKER.update(goals=goals, engines=engines, bases={}, arrays={}, worlds={})
-
-
-def _compiled(cfg: fr.FourRoomConfig, method: str, dev: int, goal: int) -> tuple[Any, Any]:
-    """The task's world and option arrays on the compiled engine (cached in the worker)."""
-    from smile_sb3.engine import OptionArrays
-
-    base = _WORKER["bases"].get(cfg.map)
-    if base is None:
-        base = _WORKER["bases"][cfg.map] = fr.goal_world(cfg, None)
-    key = (cfg.map, method, dev)
-    arrays = _WORKER["arrays"].get(key)
-    if arrays is None:
-        opts = None if method == _Q else _WORKER["sets"][key]
-        arrays = _WORKER["arrays"][key] = OptionArrays(opts, base.n_observations, base.n_actions)
-    world = _WORKER["worlds"].get((cfg.map, goal))
-    if world is None:
-        env = FourRoomEnv(cfg.map, cfg.failure_prob, goal=goal)
-        world = _WORKER["worlds"][(cfg.map, goal)] = base.with_env_task(env)
-    return world, arrays
+    _WORKER.update(goals=goals, engines=engines)
 
 
 def _goal_task(task: tuple[fr.FourRoomConfig, str, int, int]) -> int:
@@ -233,10 +214,11 @@ def _goal_task(task: tuple[fr.FourRoomConfig, str, int, int]) -> int:
     mi = fr.METHODS.index("q_learning" if method == _Q else "smile")
     seed = task_seed(cfg.seed, fr._KEY_TASK, dev, gi, mi)
     goal = int(_WORKER["goals"][cfg.map][gi])
+    key = (cfg.map, method, dev)
+    options = None if method == _Q else _WORKER["sets"][key]
     if _WORKER["engines"][cfg.map] == "compiled":
-        world, arrays = _compiled(cfg, method, dev, goal)
+        world, arrays = fr.compiled_task(_WORKER, cfg, key, options, goal)
         return int(fr.learn_goal_compiled(cfg, arrays, world, seed)["steps"])
-    options = None if method == _Q else _WORKER["sets"][(cfg.map, method, dev)]
     return int(fr.learn_goal(cfg, options, goal, seed)["steps"])
 
 

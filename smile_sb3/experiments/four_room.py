@@ -73,6 +73,7 @@ __all__ = [
     "PAPER_TABLE1",
     "FourRoomConfig",
     "add_cli",
+    "compiled_task",
     "develop_random",
     "develop_smile",
     "draw_goals",
@@ -468,19 +469,39 @@ def goal_world(cfg: FourRoomConfig, goal: int | None) -> Any:
     return TabularWorld.from_env(FourRoomEnv(cfg.map, cfg.failure_prob, goal=goal))
 
 
-def _init_engine_worker(
-    cfg: FourRoomConfig, option_bytes: dict[str, list[str]], goals: list[int]
-) -> None:
-    """Install the worlds and option arrays of the compiled task workers (once per process)."""
+def compiled_task(
+    cache: dict[str, Any], cfg: FourRoomConfig, key: Any, options: OptionSet | None, goal: int
+) -> tuple[Any, Any]:
+    """The world of the task with ``goal`` and the option arrays of ``options`` on the compiled
+    engine, cached in a worker's ``cache``: one base world per map (its dynamics), the arrays
+    per ``key`` (an option set's name), one world per ``(map, goal)`` (the base, rewarded at
+    ``goal``).
+
+    Returns:
+        ``(world, arrays)`` for :func:`learn_goal_compiled`.
+
+    Example:
+        >>> cache: dict = {}
+        >>> world, arrays = compiled_task(cache, FourRoomConfig(map="10x10"), "q", None, 5)
+        >>> compiled_task(cache, FourRoomConfig(map="10x10"), "q", None, 5)[0] is world
+        True
+    """
     from smile_sb3.engine import OptionArrays
 
-    _init_worker(cfg, option_bytes, goals)
-    base = goal_world(cfg, None)
-    arrays = {
-        key: OptionArrays(opts, base.n_observations, base.n_actions)
-        for key, opts in _WORKER["sets"].items()
-    }
-    _WORKER.update(base=base, arrays=arrays, worlds={})
+    bases = cache.setdefault("bases", {})
+    base = bases.get(cfg.map)
+    if base is None:
+        base = bases[cfg.map] = goal_world(cfg, None)
+    arrays_by_key = cache.setdefault("arrays", {})
+    arrays = arrays_by_key.get(key)
+    if arrays is None:
+        arrays = arrays_by_key[key] = OptionArrays(options, base.n_observations, base.n_actions)
+    worlds = cache.setdefault("worlds", {})
+    world = worlds.get((cfg.map, goal))
+    if world is None:
+        env = FourRoomEnv(cfg.map, cfg.failure_prob, goal=goal)
+        world = worlds[(cfg.map, goal)] = base.with_env_task(env)
+    return world, arrays
 
 
 def learn_goal_compiled(cfg: FourRoomConfig, options: Any, world: Any, seed: int) -> dict[str, Any]:
@@ -518,16 +539,13 @@ def learn_goal_compiled(cfg: FourRoomConfig, options: Any, world: Any, seed: int
 
 def _goal_batch(batch: list[tuple[int, int, int]]) -> list[dict[str, Any]]:
     cfg: FourRoomConfig = _WORKER["cfg"]
-    worlds: dict[int, Any] = _WORKER["worlds"]
     out = []
     for dev, gi, mi in batch:
+        key = (METHODS[mi], dev)
         goal = int(_WORKER["goals"][gi])
-        world = worlds.get(goal)
-        if world is None:
-            env = FourRoomEnv(cfg.map, cfg.failure_prob, goal=goal)
-            world = worlds[goal] = _WORKER["base"].with_env_task(env)
+        world, arrays = compiled_task(_WORKER, cfg, key, _WORKER["sets"][key], goal)
         seed = task_seed(cfg.seed, _KEY_TASK, dev, gi, mi)
-        out.append(learn_goal_compiled(cfg, _WORKER["arrays"][(METHODS[mi], dev)], world, seed))
+        out.append(learn_goal_compiled(cfg, arrays, world, seed))
     return out
 
 
@@ -775,7 +793,7 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
                 _goal_batch,
                 batches,
                 jobs,
-                initializer=_init_engine_worker,
+                initializer=_init_worker,
                 initargs=(cfg, option_bytes, goals),
                 desc="tasks (compiled)",
                 progress=cfg.progress,

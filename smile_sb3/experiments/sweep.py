@@ -54,7 +54,6 @@ from typing import Any
 
 import numpy as np
 
-from smile_sb3.envs import FourRoomEnv
 from smile_sb3.experiments import four_room as fr
 from smile_sb3.experiments._common import (
     add_dataclass_args,
@@ -421,10 +420,7 @@ def _init_worker(
     """Install the option sets, goals and engines of one phase (once per worker)."""
     _WORKER.clear()
     _WORKER["sets"] = {k: OptionSet.from_bytes(bytes.fromhex(v), str(k)) for k, v in sets.items()}
-    _WORKER.update(
-        goals=goals, engines=engines, sweep=sweep, seed=seed, cfgs={}, bases={}, arrays={}
-    )
-    _WORKER["worlds"] = {}
+    _WORKER.update(goals=goals, engines=engines, sweep=sweep, seed=seed, cfgs={})
 
 
 def _goal_task(task: tuple[str, str, Any, str, float, int, int]) -> tuple[int, int, int, int]:
@@ -440,19 +436,7 @@ def _goal_task(task: tuple[str, str, Any, str, float, int, int]) -> tuple[int, i
     goal = int(_WORKER["goals"][map_name][gi])
     options = None if set_key is None else _WORKER["sets"][set_key]
     if _WORKER["engines"][map_name] == "compiled":
-        from smile_sb3.engine import OptionArrays
-
-        base = _WORKER["bases"].get(map_name)
-        if base is None:
-            base = _WORKER["bases"][map_name] = fr.goal_world(fc, None)
-        arrays = _WORKER["arrays"].get((map_name, set_key))
-        if arrays is None:
-            arrays = OptionArrays(options, base.n_observations, base.n_actions)
-            _WORKER["arrays"][(map_name, set_key)] = arrays
-        world = _WORKER["worlds"].get((map_name, goal))
-        if world is None:
-            env = FourRoomEnv(fc.map, fc.failure_prob, goal=goal)
-            world = _WORKER["worlds"][(map_name, goal)] = base.with_env_task(env)
+        world, arrays = fr.compiled_task(_WORKER, fc, (map_name, set_key), options, goal)
         res = fr.learn_goal_compiled(fc, arrays, world, seed)
     else:
         res = fr.learn_goal(fc, options, goal, seed)
