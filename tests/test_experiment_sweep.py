@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from smile_sb3.envs import FourRoomEnv
 from smile_sb3.experiments import four_room as fr
 from smile_sb3.experiments import sweep
 
@@ -30,6 +31,7 @@ TINY = dict(
     acquisition_episodes=10,
     report_top=2,
     progress=False,
+    figures=False,
 )
 
 
@@ -233,3 +235,77 @@ def test_cli_registers_reproduce_sweep(capsys: pytest.CaptureFixture[str]) -> No
     text = capsys.readouterr().out
     for flag in ("--backend", "--address", "--selection-seed", "--evaluation-seed", "--skills"):
         assert flag in text
+
+
+def test_shortest_paths_by_hand() -> None:
+    d = sweep.shortest_paths("13x13")
+    assert (d >= 0).all() and (d == d.T).all() and (np.diag(d) == 0).all()
+    env = FourRoomEnv("13x13")
+    # start (1, 1) to the top hallway (3, 6) inside the first room: 2 down + 5 right
+    assert d[env.state(1, 1), 25] == 7 and env.cell(25) == (3, 6)
+    # (1, 1) to its neighbour and across the top hallway to (3, 7)
+    assert d[env.state(1, 1), env.state(1, 2)] == 1
+    assert d[env.state(1, 1), env.state(3, 7)] == 8
+
+
+def _hand_results() -> dict[str, Any]:
+    """Two seeds, three goals on 13x13; seed 0's subgoal is the goal 25, seed 1's is state 0."""
+    return {
+        "configurations": [{"name": "c", "termination": "subgoal", "skills": "4"}],
+        "evaluation": {
+            "goals": {"13x13": [25, 0, 103]},
+            "development": {
+                "13x13|term=subgoal|skills=4": [{"smile_subgoals": [25]}, {"smile_subgoals": [0]}]
+            },
+            "configurations": {
+                "c": {
+                    "13x13": {
+                        "totals": {
+                            "q_learning": [[100, 200, 400], [100, 200, 400]],
+                            "smile": [[50, 300, 900], [150, 100, 500]],
+                            "random": [[1, 1, 1], [1, 1, 1]],
+                        }
+                    }
+                }
+            },
+        },
+    }
+
+
+def test_goal_breakdown_pairs_tasks_by_distance_to_the_nearest_subgoal() -> None:
+    res = _hand_results()
+    d = sweep.shortest_paths("13x13")
+    near = np.array([[d[g, s] for g in (25, 0, 103)] for s in (25, 0)])
+    assert near[0, 0] == 0 and near[1, 1] == 0 and near[0, 2] >= 8 and near[1, 2] >= 8
+    assert 3 <= near[1, 0] <= 7 and 3 <= near[0, 1] <= 7  # 7 both ways
+    b = sweep.goal_breakdown(res, "evaluation", "c", edges=(0, 3, 8))["13x13"]
+    rows = {r["distance"]: r for r in b["bins"]}
+    assert list(rows) == ["0-2", "3-7", ">= 8"]
+    # distance 0: (seed 0, goal 25) 50 vs 100 and (seed 1, goal 0) 100 vs 200
+    assert rows["0-2"]["tasks"] == pytest.approx(2 / 6)
+    assert rows["0-2"]["ratio"] == pytest.approx(150 / 300)
+    assert rows["0-2"]["wins"] == 1.0
+    assert rows["0-2"]["net"] == pytest.approx((-50 - 100) / 2)
+    # distance 7: (seed 0, goal 0) 300 vs 200 and (seed 1, goal 25) 150 vs 100
+    assert rows["3-7"]["ratio"] == pytest.approx(450 / 300) and rows["3-7"]["wins"] == 0.0
+    assert rows[">= 8"]["ratio"] == pytest.approx(1400 / 800)
+    assert b["net_per_seed"] == pytest.approx(sum(r["net"] for r in b["bins"]))
+    assert b["max_goal_distance"] == [int(near[0, 2]), int(near[1, 2])]
+    assert b["max_goal_q_ratio"] == [pytest.approx(900 / 400), pytest.approx(500 / 400)]
+    text = sweep.format_breakdown(res, "evaluation", "c")
+    assert "| 0 | 33.3% | 0.500 | 100.0% | -75 |" in text  # default bins: 0, 1-2, 3-4, 5-7, >= 8
+
+
+def test_report_only_rewrites_the_reports_from_results_json(
+    tiny: tuple[dict[str, Any], Path, int], tmp_path: Path
+) -> None:
+    _, out, _ = tiny
+    assert (out / "breakdown.md").is_file() and not (out / "heatmap.png").exists()
+    with pytest.raises(FileNotFoundError, match="report_only needs a finished sweep"):
+        sweep.run(_cfg(tmp_path, report_only=True))
+    (tmp_path / "results.json").write_bytes((out / "results.json").read_bytes())
+    sweep.run(_cfg(tmp_path, report_only=True, figures=True))
+    for name in ("table.md", "breakdown.md"):
+        assert (tmp_path / name).read_bytes() == (out / name).read_bytes(), name
+    assert (tmp_path / "heatmap.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not (tmp_path / "timing.json").exists()  # nothing was run

@@ -33,7 +33,9 @@ gives the evaluation numbers, and ``results.json`` keeps the selection numbers t
 when none is given), with results byte-identical to the local process pool.
 
 Outputs in ``--out``: ``results.json`` (identical for every ``--jobs`` and backend),
-``table.md``, ``timing.json``.
+``table.md``, ``breakdown.md`` (the chosen configuration's tasks by the goal's distance to the
+nearest subgoal), ``heatmap.png`` (the sensitivity figure) and ``timing.json``;
+``--report-only`` rewrites the reports from an existing ``results.json``.
 
 Command line::
 
@@ -54,6 +56,7 @@ from typing import Any
 
 import numpy as np
 
+from smile_sb3.envs import FourRoomEnv
 from smile_sb3.experiments import four_room as fr
 from smile_sb3.experiments._common import (
     add_dataclass_args,
@@ -73,9 +76,14 @@ __all__ = [
     "add_cli",
     "configurations",
     "curve_summary",
+    "format_breakdown",
     "format_tables",
+    "goal_breakdown",
+    "heatmap",
     "rank",
     "run",
+    "shortest_paths",
+    "write_report",
 ]
 
 LEARNERS: dict[str, dict[str, Any]] = {
@@ -151,6 +159,10 @@ class SweepConfig:
     """task learners: 'compiled' (falls back to 'python', saying why) or 'python'"""
     progress: bool = True
     """show progress bars"""
+    figures: bool = True
+    """draw heatmap.png (SMILe/Q of every configuration on the selection set)"""
+    report_only: bool = False
+    """run nothing: rewrite table.md, breakdown.md and heatmap.png from --out's results.json"""
 
     def learner_list(self) -> tuple[str, ...]:
         return _split(self.learners)
@@ -278,7 +290,7 @@ class SweepConfig:
 
     def results_config(self) -> dict[str, Any]:
         d = dataclasses.asdict(self)
-        for k in ("jobs", "out", "progress", "backend", "address"):
+        for k in ("jobs", "out", "progress", "backend", "address", "figures", "report_only"):
             d.pop(k)
         d["learner_settings"] = {k: LEARNERS[k] for k in self.learner_list()}
         return d
@@ -613,6 +625,217 @@ def _phase(
     }
 
 
+# --- analysis: where the options cost or save steps ----------------------------------------------
+DISTANCE_BINS: tuple[int, ...] = (0, 1, 3, 5, 8)
+"""Lower edges of the goal-to-nearest-subgoal distance bins of :func:`goal_breakdown`."""
+
+
+def shortest_paths(map_name: str) -> np.ndarray:
+    """All-pairs shortest-path lengths (primitive moves, no failures) of a Four-Room map.
+
+    Example:
+        >>> d = shortest_paths("13x13")
+        >>> int(d[0, 0]), int(d[0, 1]), d.shape
+        (0, 1, (104, 104))
+    """
+    env = FourRoomEnv(map_name)
+    n = env.n_states
+    nbrs = []
+    for s in range(n):
+        i, j = env.cell(s)
+        row = []
+        for di, dj in ((1, 0), (0, 1), (-1, 0), (0, -1)):
+            r, c = i + di, j + dj
+            if 0 <= r < env.shape[0] and 0 <= c < env.shape[1] and not env.walls[r, c]:
+                row.append(env.state(r, c))
+        nbrs.append(row)
+    dist = np.full((n, n), -1, dtype=np.int64)
+    for src in range(n):
+        dist[src, src] = 0
+        frontier = [src]
+        while frontier:
+            nxt = []
+            for s in frontier:
+                for t in nbrs[s]:
+                    if dist[src, t] < 0:
+                        dist[src, t] = dist[src, s] + 1
+                        nxt.append(t)
+            frontier = nxt
+    return dist
+
+
+def _bin_label(k: int, edges: Sequence[int]) -> str:
+    lo = edges[k]
+    if k + 1 == len(edges):
+        return f">= {lo}"
+    hi = edges[k + 1] - 1
+    return f"{lo}" if hi == lo else f"{lo}-{hi}"
+
+
+def goal_breakdown(
+    results: dict[str, Any], phase: str, name: str, edges: Sequence[int] = DISTANCE_BINS
+) -> dict[str, Any]:
+    """Per map: SMILe against Q-learning by the goal's distance to the nearest SMILe subgoal.
+
+    For configuration ``name`` of ``phase`` ("selection" or "evaluation"), each paired task
+    (development seed ``d``, goal ``g``) is put in the bin of the shortest-path distance from
+    ``g`` to the nearest subgoal of seed ``d``'s SMILe options. Per bin: the share of tasks, the
+    ratio of the summed steps (SMILe / Q), the share of tasks SMILe wins, and the bin's part of
+    SMILe's total minus Q's total (``net``: negative where the options save steps). Per map also
+    the distance of each seed's costliest SMILe goal (the goal behind the max column).
+
+    Example (the pairing by hand, one seed, two goals, subgoal state 1 of 13x13):
+        >>> res = {"configurations": [{"name": "c", "termination": "subgoal", "skills": "4"}],
+        ...        "evaluation": {
+        ...     "goals": {"13x13": [1, 103]},
+        ...     "development": {"13x13|term=subgoal|skills=4": [{"smile_subgoals": [1]}]},
+        ...     "configurations": {"c": {"13x13": {"totals": {
+        ...         "q_learning": [[100, 400]], "smile": [[50, 600]], "random": [[1, 1]]}}}}}}
+        >>> b = goal_breakdown(res, "evaluation", "c", edges=(0, 1))
+        >>> [(r["distance"], r["tasks"], r["ratio"], r["net"]) for r in b["13x13"]["bins"]]
+        [('0', 0.5, 0.5, -50.0), ('>= 1', 0.5, 1.5, 200.0)]
+    """
+    ph = results[phase]
+    conf = next(c for c in results["configurations"] if c["name"] == name)
+    out: dict[str, Any] = {}
+    for m, per in ph["configurations"][name].items():
+        dev = ph["development"][f"{m}|term={conf['termination']}|skills={conf['skills']}"]
+        dist = shortest_paths(m)
+        goals = np.asarray(ph["goals"][m], dtype=np.int64)
+        q = np.asarray(per["totals"][_Q], dtype=np.float64)
+        s = np.asarray(per["totals"]["smile"], dtype=np.float64)
+        near = np.stack(
+            [
+                dist[goals][:, np.asarray(row["smile_subgoals"], dtype=np.int64)].min(axis=1)
+                for row in dev
+            ]
+        )  # (seeds, goals)
+        which = np.searchsorted(np.asarray(edges), near, side="right") - 1
+        total_net = float((s - q).sum())
+        bins = []
+        for k in range(len(edges)):
+            sel = which == k
+            n = int(sel.sum())
+            if n == 0:
+                continue
+            bins.append(
+                {
+                    "distance": _bin_label(k, edges),
+                    "tasks": n / sel.size,
+                    "ratio": float(s[sel].sum() / q[sel].sum()),
+                    "wins": float(np.mean(s[sel] < q[sel])),
+                    "net": float((s[sel] - q[sel]).sum() / q.shape[0]),
+                }
+            )
+        worst = s.argmax(axis=1)
+        out[m] = {
+            "bins": bins,
+            "net_per_seed": total_net / q.shape[0],
+            "q_total_per_seed": float(q.sum() / q.shape[0]),
+            "max_goal_distance": [int(near[d, worst[d]]) for d in range(q.shape[0])],
+            "max_goal_q_ratio": [float(s[d, worst[d]] / q[d, worst[d]]) for d in range(q.shape[0])],
+        }
+    return out
+
+
+def format_breakdown(results: dict[str, Any], phase: str, name: str) -> str:
+    """Markdown of :func:`goal_breakdown` for one configuration."""
+    b = goal_breakdown(results, phase, name)
+    lines = [
+        f"Where SMILe's options save or cost steps ({phase} set, {name}): tasks by the goal's "
+        "shortest-path distance to the nearest SMILe subgoal of their development seed; ratio = "
+        "summed SMILe steps / summed Q-learning steps in the bin; net = the bin's part of "
+        "(SMILe total - Q total) per development seed, in primitive steps.",
+    ]
+    for m, r in b.items():
+        lines += [
+            "",
+            f"#### {m} (Q-learning total per seed {r['q_total_per_seed']:.4g} steps; SMILe - Q "
+            f"{r['net_per_seed']:+.4g})",
+            "",
+            "| distance to nearest subgoal | share of tasks | SMILe/Q (sums) | wins | net steps |",
+            "|---|---|---|---|---|",
+        ]
+        for row in r["bins"]:
+            lines.append(
+                f"| {row['distance']} | {100 * row['tasks']:.1f}% | {row['ratio']:.3f} | "
+                f"{100 * row['wins']:.1f}% | {row['net']:+.4g} |"
+            )
+        lines += [
+            "",
+            "Costliest SMILe goal of each seed (the max column): distance to the nearest subgoal "
+            + ", ".join(map(str, r["max_goal_distance"]))
+            + "; its SMILe/Q "
+            + ", ".join(f"{x:.2f}" for x in r["max_goal_q_ratio"]),
+        ]
+    return "\n".join(lines) + "\n"
+
+
+def heatmap(results: dict[str, Any], path: str | Path, phase: str = "selection") -> None:
+    """The sensitivity figure: SMILe/Q (mean and max) of every configuration of ``phase``.
+
+    Rows: task learner x epsilon; columns: initiation x termination x skills; one panel per map
+    and statistic; a diverging colour scale centred on 1 (log scale), numbers in the cells.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import LogNorm
+
+    confs = results["configurations"]
+    table = results[phase]["configurations"]
+    confs = [c for c in confs if c["name"] in table]
+    rows = list(dict.fromkeys((c["learner"], c["epsilon"]) for c in confs))
+    cols = list(dict.fromkeys((c["initiation"], c["termination"], c["skills"]) for c in confs))
+    maps = list(next(iter(table.values())))
+    fig, axes = plt.subplots(
+        2,
+        len(maps),
+        figsize=(0.95 * len(cols) * len(maps) + 4.5, 0.42 * len(rows) * 2 + 3.2),
+        squeeze=False,
+        layout="constrained",
+    )
+    norm = LogNorm(vmin=0.25, vmax=4.0)
+    im = None
+    for j, m in enumerate(maps):
+        for i, stat in enumerate(("mean", "max")):
+            grid = np.full((len(rows), len(cols)), np.nan)
+            for c in confs:
+                r = table[c["name"]][m]["summary"]["smile"][f"ratio_{stat}"]
+                a = rows.index((c["learner"], c["epsilon"]))
+                b = cols.index((c["initiation"], c["termination"], c["skills"]))
+                grid[a, b] = r
+            ax = axes[i, j]
+            im = ax.imshow(np.clip(grid, 0.25, 4.0), cmap="RdBu_r", norm=norm, aspect="auto")
+            for (a, b), v in np.ndenumerate(grid):
+                if np.isfinite(v):
+                    dark = abs(np.log(max(v, 1e-9))) > 0.9
+                    ax.text(
+                        b,
+                        a,
+                        f"{v:.2f}",
+                        ha="center",
+                        va="center",
+                        fontsize=7,
+                        color="white" if dark else "black",
+                    )
+            ax.set_yticks(
+                range(len(rows)),
+                [f"{lr}, eps {e:g}" if j == 0 else "" for lr, e in rows],
+                fontsize=7,
+            )
+            ax.set_xticks(range(len(cols)), ["\n".join(map(str, c)) for c in cols], fontsize=6)
+            if i == 1:
+                ax.set_xlabel("initiation / termination / skills", fontsize=7)
+            ax.set_title(f"{m}: SMILe/Q {stat} ({phase} set)", fontsize=9)
+    cb = fig.colorbar(im, ax=axes, shrink=0.7, label="SMILe / Q-learning (below 1: SMILe faster)")
+    cb.ax.minorticks_off()
+    cb.set_ticks([0.25, 0.5, 1.0, 2.0, 4.0], labels=["0.25", "0.5", "1", "2", ">= 4"])
+    fig.savefig(str(path), dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+
 # --- report --------------------------------------------------------------------------------------
 def _ratio(r: dict[str, Any], key: str) -> str:
     lo, hi = r[f"ratio_{key}_ci"]
@@ -676,6 +899,18 @@ def format_tables(results: dict[str, Any]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def write_report(results: dict[str, Any], out: Path, figures: bool = True) -> None:
+    """Write ``table.md``, ``breakdown.md`` (the chosen configuration, evaluation set) and, with
+    ``figures``, ``heatmap.png`` (every configuration, selection set) from a sweep's results."""
+    atomic_write_bytes(out / "table.md", format_tables(results).encode())
+    chosen = results["selection"]["chosen"][0]
+    atomic_write_bytes(
+        out / "breakdown.md", format_breakdown(results, "evaluation", chosen).encode()
+    )
+    if figures:
+        heatmap(results, out / "heatmap.png", "selection")
+
+
 # --- the experiment ------------------------------------------------------------------------------
 def run(cfg: SweepConfig) -> dict[str, Any]:
     """Run the sweep: every configuration on the selection set, the best on the evaluation set.
@@ -686,8 +921,18 @@ def run(cfg: SweepConfig) -> dict[str, Any]:
         the results dict (that of ``results.json``, plus ``timing``).
     """
     cfg.validate()
-    t0 = time.perf_counter()
     out = Path(cfg.out)
+    if cfg.report_only:
+        path = out / "results.json"
+        if not path.is_file():
+            raise FileNotFoundError(
+                f"report_only needs a finished sweep's results.json in out={cfg.out!r}; there is "
+                f"no {path} (run the sweep first, or point --out at its folder)"
+            )
+        results = json.loads(path.read_text())
+        write_report(results, out, figures=cfg.figures)
+        return results
+    t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     configs = configurations(cfg)
     backend = _Backend(cfg)
@@ -713,8 +958,8 @@ def run(cfg: SweepConfig) -> dict[str, Any]:
         "selection": sel,
         "evaluation": ev,
     }
-    atomic_write_bytes(out / "table.md", format_tables(results).encode())
     atomic_write_bytes(out / "results.json", json.dumps(results, indent=1).encode())
+    write_report(results, out, figures=cfg.figures)
     timing = {
         "backend": cfg.backend,
         "jobs": check_jobs(cfg.jobs),
@@ -749,7 +994,11 @@ def _run_cli(args: Any) -> int:
     cfg = dataclass_from_args(SweepConfig, args)
     results = run(cfg)
     print(format_tables(results), end="")
+    reports = "table.md, breakdown.md" + (" and heatmap.png" if cfg.figures else "")
+    if cfg.report_only:
+        print(f"\nrewrote {reports} in {cfg.out} from its results.json")
+        return 0
     t = results["timing"]
     print(f"\nwall time {t['wall_s']:.1f} s ({t['backend']} backend, {t['jobs']} jobs)")
-    print(f"wrote {Path(cfg.out) / 'results.json'}, table.md and timing.json")
+    print(f"wrote {Path(cfg.out) / 'results.json'}, {reports} and timing.json")
     return 0
