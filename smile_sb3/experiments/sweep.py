@@ -797,7 +797,7 @@ def heatmap(results: dict[str, Any], path: str | Path, phase: str = "selection")
         layout="constrained",
     )
     norm = LogNorm(vmin=0.25, vmax=4.0)
-    im = None
+    im: Any = None
     for j, m in enumerate(maps):
         for i, stat in enumerate(("mean", "max")):
             grid = np.full((len(rows), len(cols)), np.nan)
@@ -929,9 +929,9 @@ def run(cfg: SweepConfig) -> dict[str, Any]:
                 f"report_only needs a finished sweep's results.json in out={cfg.out!r}; there is "
                 f"no {path} (run the sweep first, or point --out at its folder)"
             )
-        results = json.loads(path.read_text())
-        write_report(results, out, figures=cfg.figures)
-        return results
+        done: dict[str, Any] = json.loads(path.read_text())
+        write_report(done, out, figures=cfg.figures)
+        return done
     t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     configs = configurations(cfg)
