@@ -80,6 +80,7 @@ __all__ = [
     "format_tables",
     "goal_breakdown",
     "heatmap",
+    "one_factor_at_a_time",
     "rank",
     "run",
     "shortest_paths",
@@ -842,6 +843,53 @@ def _ratio(r: dict[str, Any], key: str) -> str:
     return f"{r[f'ratio_{key}']:.3f} [{lo:.3f}, {hi:.3f}]"
 
 
+_FACTORS = ("learner", "epsilon", "initiation", "termination", "skills")
+
+
+def one_factor_at_a_time(results: dict[str, Any], name: str, phase: str = "selection") -> str:
+    """Markdown: configuration ``name`` and every configuration of ``phase`` that differs from
+    it in exactly one factor, with SMILe/Q and Random/Q (mean and max) per map.
+
+    Example:
+        >>> def r(mean):
+        ...     s = {"ratio_mean": mean, "ratio_mean_ci": [mean, mean], "ratio_max": 1.0,
+        ...          "ratio_max_ci": [1.0, 1.0], "win_rate": 0.5}
+        ...     return {"m": {"summary": {"smile": s, "random": s}}}
+        >>> confs = [dict(name=n, learner=lr, epsilon=0.2, initiation="all",
+        ...               termination="subgoal", skills=sk)
+        ...          for n, lr, sk in (("a", "smdp", "4"), ("b", "both", "4"), ("c", "both", "2"))]
+        >>> res = {"configurations": confs,
+        ...        "selection": {"configurations": {"a": r(3.0), "b": r(0.8), "c": r(0.9)}}}
+        >>> text = one_factor_at_a_time(res, "b")
+        >>> for row in text.splitlines()[2:]:
+        ...     print(row.split(" | ")[:3])
+        ['| (the configuration)', 'm', '0.800 [0.800, 0.800]']
+        ['| learner = smdp', 'm', '3.000 [3.000, 3.000]']
+        ['| skills = 2', 'm', '0.900 [0.900, 0.900]']
+    """
+    confs = {c["name"]: c for c in results["configurations"]}
+    table = results[phase]["configurations"]
+    base = confs[name]
+    rows = [("(the configuration)", name)]
+    for f in _FACTORS:
+        for n, c in confs.items():
+            if n in table and c[f] != base[f] and all(c[g] == base[g] for g in _FACTORS if g != f):
+                v = f"{c[f]:g}" if isinstance(c[f], float) else str(c[f])
+                rows.append((f"{f} = {v}", n))
+    lines = [
+        "| change | map | SMILe/Q mean | SMILe/Q max | Random/Q mean | Random/Q max |",
+        "|---|---|---|---|---|---|",
+    ]
+    for label, n in rows:
+        for m, res in table[n].items():
+            s, r = res["summary"]["smile"], res["summary"]["random"]
+            lines.append(
+                f"| {label} | {m} | {_ratio(s, 'mean')} | {_ratio(s, 'max')} | "
+                f"{_ratio(r, 'mean')} | {_ratio(r, 'max')} |"
+            )
+    return "\n".join(lines) + "\n"
+
+
 def format_tables(results: dict[str, Any]) -> str:
     """Markdown: the evaluation table of the chosen configurations, then the selection ranking."""
     cfg = results["config"]
@@ -904,9 +952,13 @@ def write_report(results: dict[str, Any], out: Path, figures: bool = True) -> No
     ``figures``, ``heatmap.png`` (every configuration, selection set) from a sweep's results."""
     atomic_write_bytes(out / "table.md", format_tables(results).encode())
     chosen = results["selection"]["chosen"][0]
-    atomic_write_bytes(
-        out / "breakdown.md", format_breakdown(results, "evaluation", chosen).encode()
+    text = format_breakdown(results, "evaluation", chosen)
+    text += (
+        f"\nOne factor at a time from {chosen} (selection set, base seed "
+        f"{results['selection']['seed']}; the numbers that chose it):\n\n"
+        + one_factor_at_a_time(results, chosen, "selection")
     )
+    atomic_write_bytes(out / "breakdown.md", text.encode())
     if figures:
         heatmap(results, out / "heatmap.png", "selection")
 
