@@ -97,6 +97,13 @@ def _add_develop(sub: Any) -> None:
         help="how subgoals are chosen: smile (Eq. 1-2, the paper; default), betweenness, "
         "eigenoptions, covering, random, hallways (Four-Room oracle); see smile_sb3.discovery",
     )
+    p.add_argument(
+        "--option-termination",
+        default=None,
+        choices=("subgoal", "learned"),
+        help="where options stop: learned (also where the acquisition learned no value; the "
+        "default with the tabular learner) or subgoal (the paper; the default with --learner dqn)",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--tensorboard", default=None, metavar="DIR", help="TensorBoard folder")
     p.add_argument(
@@ -141,6 +148,7 @@ def _run_develop(args: argparse.Namespace) -> int:
             "interest_gamma": args.interest_gamma,
             "local_interest": args.local_interest,
             "subgoal_rule": args.subgoal_rule,
+            "option_termination": args.option_termination,
         }.items()
         if v is not None
     }

@@ -212,7 +212,10 @@ class SMILe:
             ``"learned"`` (also ``beta = 1`` in states where the acquisition phase propagated no
             subgoal value, ``max_a Q(s, a) <= 0``: there the greedy policy is an arbitrary
             tie-break and can loop until ``max_option_steps``; such states are also left out of
-            the initiation set). Tabular learner only.
+            the initiation set; tabular learner only). ``None`` (the default): ``"learned"``
+            where the skill learner supports it (the tabular one), else ``"subgoal"``; chosen
+            by the sweep of ``smile-sb3 reproduce sweep`` (``benchmarks/sweep.md``).
+            :attr:`option_termination` holds the resolved value.
         initiation_coverage: the initiation set is the smallest set of most-visited states
             (during acquisition) holding this fraction of the visits.
         max_option_steps: cap on one option execution (see :class:`~smile_sb3.OptionsWrapper`).
@@ -254,7 +257,7 @@ class SMILe:
         intrinsic_reward: float = 1.0,
         initiation_coverage: float = 0.9,
         initiation_rule: str | Callable[[np.ndarray, int], np.ndarray] = "most_visited",
-        option_termination: str = "subgoal",
+        option_termination: str | None = None,
         max_option_steps: int | None = 1000,
         skill_learner: SkillLearner | None = None,
         checkpoint_dir: str | os.PathLike[str] | None = None,
@@ -282,9 +285,10 @@ class SMILe:
                 "initiation_rule must be 'most_visited', 'all' or a callable "
                 f"(visit_counts, subgoal) -> bool mask, got {initiation_rule!r}"
             )
-        if option_termination not in ("subgoal", "learned"):
+        if option_termination not in (None, "subgoal", "learned"):
             raise ValueError(
-                f"option_termination must be 'subgoal' or 'learned', got {option_termination!r}"
+                "option_termination must be 'subgoal', 'learned' or None (learned where the "
+                f"skill learner supports it), got {option_termination!r}"
             )
         numbers: tuple[tuple[str, Any], ...] = (
             ("initiation_coverage", initiation_coverage),
@@ -320,7 +324,10 @@ class SMILe:
                 "the earlier form (agent, subgoal, seed, visit_counts) is gone), got "
                 f"{type(learner).__name__}.acquire{inspect.signature(learner.acquire)}"
             ) from None
-        if option_termination not in getattr(learner, "option_terminations", ("subgoal",)):
+        supported = getattr(learner, "option_terminations", ("subgoal",))
+        if option_termination is None:
+            option_termination = "learned" if "learned" in supported else "subgoal"
+        if option_termination not in supported:
             raise ValueError(
                 f"option_termination={option_termination!r} needs the tabular skill learner (it "
                 "reads the learned Q table) or one that lists it in option_terminations, got "
@@ -760,6 +767,7 @@ class SMILe:
         cfg = dict(state["config"])
         seed = cfg.pop("seed")
         learner = cfg.pop("skill_learner", "tabular")
+        cfg.setdefault("option_termination", "subgoal")  # checkpoints from before the field
         if learner == _CUSTOM and "skill_learner" not in overrides:
             raise ValueError(
                 f"checkpoint {p} was made with a skill learner other than the tabular one (not "

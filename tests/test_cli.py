@@ -26,6 +26,22 @@ def test_develop_writes_outputs(tmp_path: Path, capsys: pytest.CaptureFixture[st
     assert "2 skills" in capsys.readouterr().out
 
 
+def test_develop_option_termination_flag(tmp_path: Path) -> None:
+    import gymnasium as gym
+
+    from smile_sb3 import OptionSet
+
+    for term in ("subgoal", "learned"):
+        out = tmp_path / term
+        argv = ["develop", "--skills", "1", "--seed", "0", "--out", str(out),
+                "--option-termination", term, *FAST]  # fmt: skip
+        assert main(argv) == 0
+        opts = OptionSet.load(out / "options", gym.make("smile_sb3/FourRoom-v0"))
+        assert (opts[0].termination is None) == (term == "subgoal"), term
+    with pytest.raises(SystemExit):
+        main(["develop", "--option-termination", "never", "--out", str(tmp_path / "x")])
+
+
 def test_resume_continues_and_matches(tmp_path: Path) -> None:
     a, b = tmp_path / "a", tmp_path / "b"
     assert main(["develop", "--skills", "1", "--out", str(a), *FAST]) == 0

@@ -294,7 +294,7 @@ def test_uniform_acquisition_start_keeps_subgoals_and_spreads_initiation() -> No
 @pytest.mark.filterwarnings("ignore:SMILe. the interest function is flat")  # tiny budgets
 def test_task_learner_flags_reach_the_tasks_not_the_development(tmp_path: Path) -> None:
     args = [*TINY, "--goals", "4", "--density-runs", "1", "--no-figures", "--no-diffusion",
-            "--no-progress"]  # fmt: skip
+            "--no-progress", "--option-termination", "learned"]  # fmt: skip
     flags = ["--interrupt", "--intra-option", "--tie-break", "primitives"]
     assert main(["reproduce", "four-room", *args, *flags, "--out", str(tmp_path / "f")]) == 0
     assert main(["reproduce", "four-room", *args, *flags, "--paper-literal",
@@ -310,3 +310,15 @@ def test_task_learner_flags_reach_the_tasks_not_the_development(tmp_path: Path) 
         FourRoomConfig(tie_break="options").validate()
     with pytest.raises(SystemExit):
         main(["reproduce", "four-room", "--tie-break", "options"])
+
+
+def test_option_termination_auto_is_learned_and_the_papers_with_paper_literal() -> None:
+    assert FourRoomConfig().resolved_option_termination == "learned"
+    assert FourRoomConfig(paper_literal=True).resolved_option_termination == "subgoal"
+    explicit = FourRoomConfig(paper_literal=True, option_termination="learned")
+    assert explicit.smile_arguments()["option_termination"] == "learned"
+    assert FourRoomConfig().smile_arguments()["option_termination"] == "learned"
+    with pytest.raises(ValueError, match="option_termination must be 'auto', 'subgoal'"):
+        FourRoomConfig(option_termination="never").validate()
+    with pytest.raises(SystemExit):
+        main(["reproduce", "four-room", "--option-termination", "never"])

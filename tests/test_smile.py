@@ -245,8 +245,13 @@ def test_learned_termination_is_saved_and_used(tmp_path: Path) -> None:
     back = OptionSet.load(opts.save(tmp_path / "o"), gym.make("smile_sb3/FourRoom-v0"))
     assert back == opts and np.array_equal(back[0].termination, opts[0].termination)
     plain = SMILe(gym.make("smile_sb3/FourRoom-v0"), seed=0, acquisition_episodes=15,
-                  babbling_episodes=10)
+                  babbling_episodes=10, option_termination="subgoal")
     assert all(o.termination is None for o in plain.develop(1))
+    # the default: learned with the tabular learner, the same options as asking for it
+    default = SMILe(gym.make("smile_sb3/FourRoom-v0"), seed=0, acquisition_episodes=15,
+                    babbling_episodes=10)
+    assert default.option_termination == "learned"
+    assert default.develop(2) == opts
     with pytest.raises(ValueError, match="option_termination"):
         SMILe(gym.make("smile_sb3/FourRoom-v0"), option_termination="never")
 
@@ -314,6 +319,8 @@ def test_more_bad_arguments() -> None:
 
     with pytest.raises(ValueError, match="option_termination='learned' needs the tabular"):
         SMILe(env, option_termination="learned", skill_learner=DQNSkillLearner(100))
+    # the default with a learner that only stops at the subgoal is the paper's
+    assert SMILe(env, skill_learner=DQNSkillLearner(100)).option_termination == "subgoal"
     from stable_baselines3.common.callbacks import CheckpointCallback
 
     with pytest.raises(TypeError, match="DevelopmentCallback"):
@@ -361,3 +368,27 @@ def test_records_store_visited_states_only_and_read_old_records(developed: SMILe
     assert back.visited_local_interest == rec.visited_local_interest
     with pytest.raises(ValueError, match="name must be one of"):
         rec.dense("rho")
+
+
+def test_checkpoint_without_option_termination_resumes_as_the_paper(tmp_path: Path) -> None:
+    """Checkpoints written before the field existed had the paper's termination."""
+    import json
+    import zipfile
+
+    agent = SMILe(gym.make("smile_sb3/FourRoom-v0"), seed=0, checkpoint_dir=tmp_path,
+                  option_termination="subgoal", **SMALL)  # fmt: skip
+    agent.develop(1)
+    ck = tmp_path / "checkpoint.zip"
+    with zipfile.ZipFile(ck) as zf:
+        files = {n: zf.read(n) for n in zf.namelist()}
+    state = json.loads(files["state.json"])
+    assert state["config"].pop("option_termination") == "subgoal"
+    files["state.json"] = json.dumps(state).encode()
+    old = tmp_path / "old" / "checkpoint.zip"
+    old.parent.mkdir()
+    with zipfile.ZipFile(old, "w") as zf:
+        for n, b in files.items():
+            zf.writestr(n, b)
+    back = SMILe.resume(old, gym.make("smile_sb3/FourRoom-v0"))
+    assert back.option_termination == "subgoal"
+    assert SMILe.resume(ck, gym.make("smile_sb3/FourRoom-v0")).option_termination == "subgoal"

@@ -178,6 +178,9 @@ class CompareConfig:
             "engine": self.engine,
             "progress": False,
             "figures": False,
+            # the paper's termination for every rule: the rules are compared here, the
+            # terminations in `reproduce sweep`
+            "option_termination": "subgoal",
         }
         kw.update(self.four_room_kwargs)
         kw.update(LEARNER_PRESETS[learner])

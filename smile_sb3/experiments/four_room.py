@@ -176,6 +176,10 @@ class FourRoomConfig:
     """SMILe: gamma of the global interest, Eq. 2 (SMILe's default)"""
     local_interest: str = "smile"
     """SMILe: local interest measure: smile (Eq. 1), entropy or controllability"""
+    option_termination: str = "auto"
+    """SMILe and Random options: 'learned' (beta = 1 also where the acquisition learned no
+    value; the sweep's choice), 'subgoal' (the paper) or 'auto' (learned, or subgoal with
+    paper_literal)"""
     subgoal_rule: str = "smile"
     """SMILe: how subgoals are chosen (smile_sb3.discovery): smile (Eq. 1-2, the paper),
     betweenness, eigenoptions, covering, random, hallways (an oracle)"""
@@ -209,6 +213,11 @@ class FourRoomConfig:
         if self.acquisition_start not in ("reset", "uniform"):
             raise ValueError(
                 f"acquisition_start must be 'reset' or 'uniform', got {self.acquisition_start!r}"
+            )
+        if self.option_termination not in ("auto", "subgoal", "learned"):
+            raise ValueError(
+                "option_termination must be 'auto', 'subgoal' or 'learned', got "
+                f"{self.option_termination!r}"
             )
         if self.initiation not in ("learned", "all"):
             raise ValueError(f"initiation must be 'learned' or 'all', got {self.initiation!r}")
@@ -245,9 +254,17 @@ class FourRoomConfig:
             "exploration_rate": self.exploration_rate,
             "gamma": self.gamma,
             "max_option_steps": self.option_cap,
+            "option_termination": self.resolved_option_termination,
         }
         kw.update(self.smile_kwargs)
         return kw
+
+    @property
+    def resolved_option_termination(self) -> str:
+        """``option_termination`` with ``"auto"`` resolved (``"subgoal"`` for the paper)."""
+        if self.option_termination != "auto":
+            return self.option_termination
+        return "subgoal" if self.paper_literal else "learned"
 
     @property
     def option_cap(self) -> int | None:
@@ -910,7 +927,11 @@ def add_cli(subparsers: Any) -> None:
     add_dataclass_args(
         p,
         FourRoomConfig,
-        overrides={"tie_break": {"choices": TIE_BREAKS}, "engine": {"choices": ENGINES}},
+        overrides={
+            "tie_break": {"choices": TIE_BREAKS},
+            "engine": {"choices": ENGINES},
+            "option_termination": {"choices": ("auto", "subgoal", "learned")},
+        },
     )
     p.set_defaults(func=_run_cli)
 
