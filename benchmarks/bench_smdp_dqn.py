@@ -19,26 +19,35 @@ also enter the replay buffer as one-step transitions); the method is then named
 ``smdp_dqn+smile+interrupt``, ``smdp_dqn+smile+intra`` or ``smdp_dqn+smile+interrupt+intra``.
 Without them the command and its results are as below.
 
-With both (2026-12-15; same versions, 2 shared Xeon cores, 1411 s wall under load; the DQN rows
-are byte-identical to the table below)::
+With both, on the library's current default options (2026-12-15, after the option-termination
+default became ``"learned"``; 2 Xeon cores, 101 s wall; the DQN rows equal the table below)::
 
     python benchmarks/bench_smdp_dqn.py --seeds 0 1 2 3 4 5 6 7 8 9 --workers 2 \
         --interrupt --intra-option
 
-    seed:                         0     1     2     3     4     5     6     7     8     9
-    primitive steps to threshold: 8989 13046  6626  8264 16496 14832 13693 11345 14375  9710
-    decisions:                    5000  9000  3000  4000 11000 10000 10000  6000 10000  5000
-    (all 10 reached it; best success 0.90-1.00)
-
+    SMILe options: subgoals [38, 98, 63, 61], development cost 267,518 primitive steps
     | method | reached | mean primitive steps [95% bootstrap CI] | median | mean decisions |
     |---|---|---|---|---|
     | dqn | 10/10 | 11000 [9300, 12700] | 11000 | 11000 |
-    | smdp_dqn+smile+interrupt+intra | 10/10 | 11738 [9786, 13615] | 12196 | 7300 |
+    | smdp_dqn+smile+interrupt+intra | 10/10 | 12234 [11431, 12928] | 12477 | 10300 |
 
-Read: interruption plus intra-option transitions bring SMDP DQN with SMILe's options from
-20,847 mean primitive steps (below) to 11,738, level with DQN on primitives (11,000; the two
-intervals overlap almost entirely), in fewer decisions (7,300 vs 11,000). On this one task the
-options no longer cost primitive steps, but they do not save any either.
+The goal "SMDP DQN + SMILe options <= DQN on primitives" is **not met** (12,234 vs 11,000; the
+CIs overlap). It depends on the one option set a run develops, so the same 10 seeds with the
+option sets of development seeds 0, 1, 2 (``--dev-seed``) and both terminations
+(``--option-termination``), mean primitive steps to the threshold (DQN: 11,000 in every run):
+
+    | options (termination) | dev seed 0 | dev seed 1 | dev seed 2 | mean |
+    |---|---|---|---|---|
+    | learned (default) | 12,234 | 13,360 | 10,814 | 12,136 |
+    | subgoal (paper)   | 51,732 | 11,531 | 17,512 | 26,925 |
+
+95% CIs: learned [11,431, 12,928], [12,129, 14,346], [9,584, 12,017]; subgoal [47,303,
+56,383], [10,028, 13,011], [15,608, 19,262].
+
+Learned termination removes the bad option sets (worst 13,360 against 51,732); one of three
+sets beats DQN's mean (10,814), none by more than DQN's CI. An earlier run (before the
+development's random streams changed; subgoals [38, 81, 99, 7], subgoal termination) gave 11,738
+[9,786, 13,615] in 7,300 decisions: the same picture, level with DQN, not below it.
 
 Each flag alone, seeds 0 1 2 (``--seeds 0 1 2 --workers 2`` plus the flags; mean primitive
 steps to threshold, per-seed values in brackets; DQN 10,333 [11000, 6000, 14000] in each run):
@@ -154,6 +163,8 @@ class Config:
     """SMDP DQN with interrupt=True."""
     intra_option: bool = False
     """SMDP DQN with intra_option=True."""
+    option_termination: str | None = None
+    """SMILe's option_termination for the skills (None: SMILe's default, 'learned')."""
 
     @property
     def smdp_method(self) -> str:
@@ -168,7 +179,12 @@ HYPERPARAMS: dict[str, Any] = {**DEFAULT_HYPERPARAMS["dqn"], "device": "cpu"}
 
 def develop_options(cfg: Config, path: Path) -> tuple[OptionSet, int]:
     """Develop the SMILe skills on the task-free Four-Room; return them and their cost."""
-    agent = SMILe(gym.make("smile_sb3/FourRoom-v0"), seed=cfg.dev_seed, gamma=cfg.gamma)
+    agent = SMILe(
+        gym.make("smile_sb3/FourRoom-v0"),
+        seed=cfg.dev_seed,
+        gamma=cfg.gamma,
+        option_termination=cfg.option_termination,
+    )
     options = agent.develop(n_skills=cfg.n_skills)
     options.save(path)
     cost = sum(
@@ -329,6 +345,12 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--workers", type=int, default=defaults.workers)
     p.add_argument("--interrupt", action="store_true", help="SMDP DQN with interrupt=True")
     p.add_argument("--intra-option", action="store_true", help="SMDP DQN with intra_option=True")
+    p.add_argument(
+        "--option-termination",
+        choices=("subgoal", "learned"),
+        default=None,
+        help="SMILe's option_termination for the skills (default: SMILe's, 'learned')",
+    )
     p.add_argument("--out", default="runs/bench_smdp_dqn", help="folder for options and JSON")
     args = p.parse_args(argv)
     cfg = Config(
@@ -340,6 +362,7 @@ def main(argv: list[str] | None = None) -> None:
         workers=args.workers,
         interrupt=args.interrupt,
         intra_option=args.intra_option,
+        option_termination=args.option_termination,
     )
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -142,7 +142,9 @@ show(fig)
 #
 # `FourRoomConfig` is a dataclass with one documented field per choice (its defaults are
 # the paper's protocol, except the task learner, which follows `OptionQLearning`'s
-# defaults: `paper_literal=True` gives the paper's); `run(cfg)` develops the SMILe and
+# defaults, and the options' termination, `option_termination="auto"`: SMILe's default,
+# `"learned"`; `paper_literal=True` gives the paper's learner and termination); `run(cfg)`
+# develops the SMILe and
 # Random option sets, draws the
 # goals, runs every (seed, goal, method) task with a seed derived from
 # `(seed, dev seed, goal, method)` (results do not depend on `jobs`), and writes
@@ -215,3 +217,8 @@ print(f"SMILe / Q-learning, mean steps: {ratio['mean']:.2f} "
 #   (`"learned"` or `"all"`), `local_interest` (`smile`, `entropy`, `controllability`),
 #   `acquisition_episodes`, `step_cap`, `goal_set`, `map` (`"10x10"` or your own ASCII
 #   map).
+# - At the paper's budget (1000 goals x 5 seeds, `benchmarks/four_room_table1.md`), with these
+#   defaults SMILe / Q-learning is 0.72 on the mean and 0.61 on the max on 13x13 (paper: 0.74 /
+#   0.57), Random / Q-learning 0.84 / 0.92 (paper: 1.36 / 1.90); with `paper_literal=True` 3.20 /
+#   3.84 and 5.88 / 4.11. On 10x10 the defaults give 0.78 / 0.82; `smile-sb3 reproduce sweep`
+#   (`benchmarks/sweep.md`) says which factors matter and what limits the 10x10 figures.

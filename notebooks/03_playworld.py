@@ -120,7 +120,10 @@ print(f"most interesting state: {subgoal} = "
 # `PlayworldConfig` holds every choice (defaults: the paper's, plus documented choices of
 # ours, e.g. `option_rule="learned"`: an option starts and runs only where its acquisition
 # learned a value, and stage two's learners with `OptionQLearning`'s defaults;
-# `paper_literal=True` gives the paper's). `run_seed((cfg, i))` does one full run and returns a
+# `paper_literal=True` gives the paper's). At the paper's budget (5 seeds,
+# `benchmarks/results/playworld/NOTES.md`) the defaults give Q-learning / SMILe 0.94 at the end
+# of task 5 (paper: almost 2; the paper's learner 0.11, trapped in task 2), and 1.43 over stage
+# two alone. `run_seed((cfg, i))` does one full run and returns a
 # JSON-able dict;
 # `run(cfg)` runs `cfg.seeds` of them (in parallel with `jobs`), writes `results.json`,
 # `summary.md` and the figures (also `smile-sb3 reproduce playworld`). Here we call

@@ -19,7 +19,10 @@ Protocol (paper §4.1; `shared/ENVIRONMENTS.md`, "Table 1 protocol"):
    sum of primitive steps over the episodes is recorded. The learner has
    ``OptionQLearning``'s defaults (interruption, intra-option learning, primitive-first ties);
    ``paper_literal=True`` (``--paper-literal``) gives the paper's SMDP Q-learning with random
-   ties, the learner of the committed results in ``benchmarks/results/four_room``. With
+   ties and, with ``option_termination="auto"`` (the default), options that stop only at their
+   subgoal (otherwise ``"learned"``, SMILe's default);
+   ``benchmarks/results/four_room_paper_literal`` and ``benchmarks/results/four_room`` hold the
+   two. With
    ``engine="compiled"`` (the default) the same learner runs on the compiled engine
    (:mod:`smile_sb3.engine`, the task's ``TabularWorld`` and the options as arrays), in batches
    of tasks per worker process: the same distribution of results, about 50 times faster;

@@ -18,7 +18,8 @@
    reset_num_timesteps=False)`` calls, so the Q table carries over (no restart). Both have
    ``OptionQLearning``'s defaults (interruption, intra-option learning, primitive-first ties);
    ``paper_literal=True`` (``--paper-literal``) gives the paper's SMDP Q-learning with random
-   ties, the learner of the committed results in ``benchmarks/results/playworld``.
+   ties (``benchmarks/results/playworld_paper_literal``; the defaults:
+   ``benchmarks/results/playworld``).
 
 Options (our rule, ``option_rule="learned"``, the default; ``"smile"`` switches it off): an
 option starts only in states where its acquisition phase learned a positive value, and stops
