@@ -122,7 +122,8 @@ class SMDPDQN(DQN):
     Defaults of ``interrupt`` and ``intra_option``: ``None`` switches both on for an env with
     options (``benchmarks/bench_smdp_dqn.py``, 10 seeds on Four-Room with SMILe's options:
     11,738 primitive steps to the success threshold with both on, 20,847 with both off, DQN on
-    primitives 11,000; with the current default, learned-termination options 12,234) and off for an env without options (nothing to interrupt or to learn
+    primitives 11,000; with the current default, learned-termination options 12,234) and off
+    for an env without options (nothing to interrupt or to learn
     inside). ``model.interrupt`` and ``model.intra_option`` hold the resolved bools; a saved
     model keeps them (and whether they follow the env).
 
