@@ -140,7 +140,8 @@ class FourRoomConfig:
     tie_break: str = DEFAULT_MECHANISMS["tie_break"]
     """task learners: greedy ties 'random', 'primitives' (primitives first) or 'first'"""
     paper_literal: bool = False
-    """task learners: the paper's SMDP Q-learning with random ties (overrides the three above)"""
+    """task learners: the paper's SMDP Q-learning with random ties (overrides the three above);
+    with option_termination 'auto' also the paper's option termination (at the subgoal only)"""
     gamma: float = 0.95
     """discount of the task learners and of option rewards (the paper's Playworld value)"""
     goal_set: str = "nonstart"
