@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
+from smile_sb3._validation import check_int
 from smile_sb3.engine import kernels
 from smile_sb3.engine.options import OptionArrays
 from smile_sb3.engine.world import TabularWorld
@@ -30,14 +31,9 @@ def _rate(x: Any, name: str, lo_open: bool) -> float:
     return v
 
 
-def _count(x: Any, name: str, allow_none: bool = True) -> int:
+def _cap(x: Any, name: str) -> int:
     """An int >= 1, or 0 for ``None`` (the kernel's "no cap")."""
-    if x is None and allow_none:
-        return 0
-    if isinstance(x, bool) or not isinstance(x, (int, np.integer)) or x < 1:
-        what = "an int >= 1 or None" if allow_none else "an int >= 1"
-        raise ValueError(f"{name} must be {what}, got {x!r}")
-    return int(x)
+    return check_int(x, name, 1, allow_none=True) or 0
 
 
 class CompiledQLearning:
@@ -130,8 +126,8 @@ class CompiledQLearning:
         self.seed = int(seed)
         self.max_option_steps = max_option_steps
         self.step_cap = step_cap
-        self._max_opt = _count(max_option_steps, "max_option_steps")
-        self._step_cap = _count(step_cap, "step_cap")
+        self._max_opt = _cap(max_option_steps, "max_option_steps")
+        self._step_cap = _cap(step_cap, "step_cap")
         self.interrupt = bool(interrupt)
         self.intra_option = bool(intra_option)
         self.tie_break = tie_break
@@ -212,7 +208,7 @@ class CompiledQLearning:
             UnavailableOptionError: an option called another option outside its initiation
                 set (as ``OptionsWrapper`` raises).
         """
-        n = _count(episodes, "episodes", allow_none=False)
+        n = cast(int, check_int(episodes, "episodes", 1))  # never None without allow_none
         w = self.world
         oa = self.options
         lengths = np.zeros(n, dtype=np.int64)
