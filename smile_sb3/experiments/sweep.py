@@ -639,30 +639,11 @@ def shortest_paths(map_name: str) -> np.ndarray:
         >>> int(d[0, 0]), int(d[0, 1]), d.shape
         (0, 1, (104, 104))
     """
-    env = FourRoomEnv(map_name)
-    n = env.n_states
-    nbrs = []
-    for s in range(n):
-        i, j = env.cell(s)
-        row = []
-        for di, dj in ((1, 0), (0, 1), (-1, 0), (0, -1)):
-            r, c = i + di, j + dj
-            if 0 <= r < env.shape[0] and 0 <= c < env.shape[1] and not env.walls[r, c]:
-                row.append(env.state(r, c))
-        nbrs.append(row)
-    dist = np.full((n, n), -1, dtype=np.int64)
-    for src in range(n):
-        dist[src, src] = 0
-        frontier = [src]
-        while frontier:
-            nxt = []
-            for s in frontier:
-                for t in nbrs[s]:
-                    if dist[src, t] < 0:
-                        dist[src, t] = dist[src, s] + 1
-                        nxt.append(t)
-            frontier = nxt
-    return dist
+    from scipy.sparse.csgraph import shortest_path
+
+    adjacent = FourRoomEnv(map_name).transition_matrix().sum(axis=1) > 0  # (s, s') one move
+    np.fill_diagonal(adjacent, False)
+    return shortest_path(adjacent, unweighted=True).astype(np.int64)
 
 
 def _bin_label(k: int, edges: Sequence[int]) -> str:
