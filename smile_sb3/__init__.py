@@ -7,11 +7,17 @@ from smile_sb3.options import Option, OptionSet, OptionsFileError
 from smile_sb3.smile import SMILe
 from smile_sb3.spaces import StateIndexer
 from smile_sb3.tabular import OptionQLearning
-from smile_sb3.wrappers import OptionsWrapper, SubgoalRewardWrapper, UnavailableOptionError
+from smile_sb3.wrappers import (
+    MiniGridState,
+    OptionsWrapper,
+    SubgoalRewardWrapper,
+    UnavailableOptionError,
+)
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "MiniGridState",
     "Option",
     "OptionQLearning",
     "OptionSet",

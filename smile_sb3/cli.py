@@ -138,7 +138,7 @@ def _run_develop(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     check_writable_dir(out, "--out")
-    env = make_env(args.env)
+    env = make_env(args.env, develop=True)
     kwargs = {
         k: v
         for k, v in {

@@ -15,7 +15,8 @@ def grid_layout(env: Any) -> tuple[tuple[int, int], list[tuple[int, int]]] | Non
     """``(shape, cell_of_state)`` for grid worlds, ``None`` for other envs.
 
     Knows the protocol of this package's envs (``grid_shape`` and ``state_cell(s)``, or
-    ``shape`` and ``cell(s)`` as on :class:`~smile_sb3.envs.FourRoomEnv`) and Gymnasium's toy
+    ``shape`` and ``cell(s)`` as on :class:`~smile_sb3.envs.FourRoomEnv`; also on a wrapper
+    with ``n_states``, as :class:`~smile_sb3.wrappers.MiniGridState`) and Gymnasium's toy
     text grids (``nrow``/``ncol`` of FrozenLake, ``shape`` of CliffWalking).
 
     Example:
@@ -26,6 +27,14 @@ def grid_layout(env: Any) -> tuple[tuple[int, int], list[tuple[int, int]]] | Non
     """
     u = getattr(env, "unwrapped", env)
     n = getattr(getattr(u, "observation_space", None), "n", None)
+    if u is not env and n is None:  # a wrapper that lays its states out (MiniGridState)
+        try:
+            shape, cell = env.get_wrapper_attr("grid_shape"), env.get_wrapper_attr("state_cell")
+            n_states = env.get_wrapper_attr("n_states")
+        except AttributeError:
+            pass
+        else:
+            return tuple(shape), [tuple(cell(s)) for s in range(int(n_states))]
     if hasattr(u, "grid_shape") and hasattr(u, "state_cell") and n is not None:
         return tuple(u.grid_shape), [tuple(u.state_cell(s)) for s in range(int(n))]
     if hasattr(u, "cell") and hasattr(u, "shape") and n is not None:
