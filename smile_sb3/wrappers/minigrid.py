@@ -227,9 +227,10 @@ class _Layout:
                     self.box_of[len(self.carry)] = len(self.carry) - 1
                     self.carry.append(inner)
                     self.start_cell.append(i)
-        self.index = {id(o): j for j, o in enumerate(self.carry)}
+        # keyed by the objects (WorldObj hashes by identity): survives copy.deepcopy
+        self.index: dict[Any, int] = {o: j for j, o in enumerate(self.carry)}
         self.boxes = [j for j, o in enumerate(self.carry) if o.type == "box"]
-        self.static = [None if (o is not None and id(o) in self.index) else o for o in cells]
+        self.static = [None if (o is not None and o in self.index) else o for o in cells]
         self.door_locked = [bool(d.is_locked) for d in self.doors]
 
     def shape(self) -> tuple[Any, ...]:
@@ -404,11 +405,7 @@ class MiniGridState(gym.Wrapper[np.ndarray, np.int64, Any, Any], gym.utils.Recor
         # the probe: a copy of the env reset to the (first) layout, which fixes the components
         probe = copy.deepcopy(self._u)
         probe.reset(seed=0 if self.fixed_layout is None else self.fixed_layout)
-        # what gen_obs returns while it is skipped: two copies, handed out in turn, so that two
-        # consecutive observations never share an object (Gymnasium's env checker looks)
-        first = probe.gen_obs()
-        self._dummy_obs = (first, {**first, "image": first["image"].copy()})
-        self._dummy_turn = 0
+        self._dummy_obs = probe.gen_obs()  # what gen_obs returns while it is skipped
         self._arrange(probe)
         layout = _Layout(probe)
         self._probe_layout = layout
@@ -494,8 +491,12 @@ class MiniGridState(gym.Wrapper[np.ndarray, np.int64, Any, Any], gym.utils.Recor
         return int(np.prod(self._nvec))
 
     def _gen_obs(self) -> dict[str, Any]:
-        self._dummy_turn ^= 1
-        return self._dummy_obs[self._dummy_turn]
+        obs = self._dummy_obs  # a new image each call, as Gymnasium's env checker asks
+        return {
+            "image": obs["image"].copy(),
+            "direction": obs["direction"],
+            "mission": obs["mission"],
+        }
 
     def _call(self, fn: Any, *args: Any, **kwargs: Any) -> Any:
         """``fn(*args, **kwargs)`` with MiniGrid's image observation skipped if ``skip_obs``."""
@@ -560,16 +561,16 @@ class MiniGridState(gym.Wrapper[np.ndarray, np.int64, Any, Any], gym.utils.Recor
         self._cells = list(layout.start_cell)
         for j in layout.box_of:  # a box's content starts inside the box
             self._cells[j] = -1
-        if self._u.carrying is not None and id(self._u.carrying) in layout.index:
-            self._cells[layout.index[id(self._u.carrying)]] = -1
+        if self._u.carrying is not None and self._u.carrying in layout.index:
+            self._cells[layout.index[self._u.carrying]] = -1
 
     def _find_objects(self) -> None:
         """Locate every carryable object again (after a step that may have moved one)."""
         layout = self._layout
         assert layout is not None
         cells = self._u.grid.grid
-        found = {id(o): i for i, o in enumerate(cells) if o is not None and id(o) in layout.index}
-        self._cells = [found.get(id(o), -1) for o in layout.carry]
+        found = {o: i for i, o in enumerate(cells) if o is not None and o in layout.index}
+        self._cells = [found.get(o, -1) for o in layout.carry]
 
     def _observe(self) -> list[int]:
         u = self._u
@@ -580,7 +581,7 @@ class MiniGridState(gym.Wrapper[np.ndarray, np.int64, Any, Any], gym.utils.Recor
         vals = [int(pos[0]) - off, int(pos[1]) - off, int(u.agent_dir)]
         if self._has_carry:
             c = u.carrying
-            vals.append(0 if c is None else layout.index.get(id(c), -1) + 1)
+            vals.append(0 if c is None else layout.index.get(c, -1) + 1)
             if vals[-1] == 0 and c is not None:
                 raise RuntimeError(
                     f"the agent carries a {c.color} {c.type} that was not in the layout at reset"
@@ -766,43 +767,44 @@ class MiniGridState(gym.Wrapper[np.ndarray, np.int64, Any, Any], gym.utils.Recor
             code = vals[self._i_doors + k]
             door.is_open, door.is_locked = code == 0, code == 2
         opened = {j: vals[self._i_boxes + k] == 1 for k, j in enumerate(self._boxes)}
-        where: list[int] = []
+        where: list[int] = []  # per object: its grid index, -1 off the grid
         for j, obj in enumerate(layout.carry):
-            box = layout.box_of.get(j)
+            name = f"the {obj.color} {obj.type}"
+            carried = carry == j + 1
+            box = layout.box_of.get(j)  # the box that holds this object at the start
             if self.track_objects:
                 p = vals[self._i_pos + j]
-                if p == self._n_cells:
-                    i = -1
-                    if box is not None and carry != j + 1:
-                        box_gone = where[box] == -1 and carry != box + 1
-                        if box_gone:
-                            raise ValueError(
-                                f"state {vals}: the {obj.color} {obj.type} is nowhere (its box "
-                                "is opened, and it is neither carried nor on the grid)"
-                            )
-                else:
-                    i = (p // self._w + off) * width + p % self._w + off
-            elif carry == j + 1:
-                i = -1
+                i = -1 if p == self._n_cells else (p // self._w + off) * width + p % self._w + off
+                box_gone = box is not None and where[box] == -1 and carry != box + 1
+                if box is not None and (i >= 0 or carried) and not box_gone:
+                    raise ValueError(
+                        f"state {vals}: {name} is {'carried' if carried else 'on the grid'} "
+                        "and also inside its box"
+                    )
+                if box_gone and i == -1 and not carried:
+                    raise ValueError(
+                        f"state {vals}: {name} is nowhere (its box is opened, and it is neither "
+                        "carried nor on the grid)"
+                    )
+                if carried and i >= 0:
+                    raise ValueError(f"state {vals}: {name} is carried and also on the grid")
             elif box is not None:
-                i = layout.start_cell[j] if opened.get(box, False) else -1
+                box_open = opened.get(box, False)
+                if carried and not box_open:
+                    raise ValueError(f"state {vals}: {name} is carried and also inside its box")
+                i = layout.start_cell[j] if box_open and not carried else -1
             else:
-                i = -1 if opened.get(j, False) else layout.start_cell[j]
-            if carry == j + 1 and (i != -1 or opened.get(j, False)):
-                raise ValueError(
-                    f"state {vals}: the {obj.color} {obj.type} is carried and also "
-                    f"{'opened' if i == -1 else 'on the grid'}"
-                )
+                if carried and opened.get(j, False):
+                    raise ValueError(f"state {vals}: {name} is carried and also opened")
+                i = -1 if carried or opened.get(j, False) else layout.start_cell[j]
             if i >= 0:
                 if cells[i] is not None:
                     raise ValueError(
-                        f"state {vals}: the {obj.color} {obj.type} would lie on the "
-                        f"{cells[i].color} {cells[i].type} at {self._xy(i, width)}"
+                        f"state {vals}: {name} would lie on the {cells[i].color} "
+                        f"{cells[i].type} at {self._xy(i, width)}"
                     )
                 if i == y * width + x:
-                    raise ValueError(
-                        f"state {vals}: the {obj.color} {obj.type} would lie under the agent"
-                    )
+                    raise ValueError(f"state {vals}: {name} would lie under the agent")
                 cells[i] = obj
             where.append(i)
         here = cells[y * width + x]
