@@ -32,12 +32,13 @@ KERNEL_NAME = "smile-sb3-tests"
 CELL_TIMEOUT_S = 300
 
 
-def test_the_four_notebooks_exist() -> None:
+def test_the_five_notebooks_exist() -> None:
     assert NOTEBOOKS == [
         "01_quickstart.ipynb",
         "02_four_room.ipynb",
         "03_playworld.ipynb",
         "04_sb3_dqn_tensorboard.ipynb",
+        "05_minigrid.ipynb",
     ]
 
 
