@@ -151,6 +151,18 @@ def _cell_arg(value: Any, name: str, with_dir: bool) -> tuple[int, ...]:
     return tuple(out)
 
 
+def _goal_arg(goal: Any) -> bool | tuple[int, int] | None:
+    """``goal`` checked: ``None``, ``False`` or a cell ``(x, y)``."""
+    if goal is None or goal is False:
+        return goal  # type: ignore[no-any-return]
+    if goal is True:
+        raise ValueError(
+            "goal must be None (the env's own goal), False (no goal) or a cell (x, y), got True"
+        )
+    x, y = _cell_arg(goal, "goal", False)
+    return (x, y)
+
+
 def _resolve_actions(actions: Any) -> tuple[int, ...] | None:
     """The primitive ids of ``actions``; ``None`` for ``"auto"`` (decided from the layout)."""
     if isinstance(actions, str):
@@ -363,11 +375,7 @@ class MiniGridState(gym.Wrapper[np.ndarray, np.int64, Any, Any], gym.utils.Recor
             )
         chosen = _resolve_actions(actions)
         check_int(fixed_layout, "fixed_layout", 0, allow_none=True)  # a seed
-        if goal is True:
-            raise ValueError(
-                "goal must be None (the env's own goal), False (no goal) or a cell (x, y), got True"
-            )
-        goal_cell = None if goal is None or goal is False else _cell_arg(goal, "goal", False)
+        goal_value = _goal_arg(goal)
         start_cell = None if start is None else _cell_arg(start, "start", True)
         for name, flag in (("objects", objects), ("skip_obs", skip_obs)):
             if flag is not None and not isinstance(flag, bool):
@@ -388,11 +396,7 @@ class MiniGridState(gym.Wrapper[np.ndarray, np.int64, Any, Any], gym.utils.Recor
         if max_steps is not None:
             self._u.max_steps = int(max_steps)
         self.fixed_layout = None if fixed_layout is None else int(fixed_layout)
-        self.goal: bool | tuple[int, int] | None = (
-            False
-            if goal is False
-            else (None if goal_cell is None else (goal_cell[0], goal_cell[1]))
-        )
+        self.goal: bool | tuple[int, int] | None = goal_value
         self.start = start_cell
         if skip_obs is None:
             chain, safe = env, True
@@ -403,13 +407,12 @@ class MiniGridState(gym.Wrapper[np.ndarray, np.int64, Any, Any], gym.utils.Recor
         self.skip_obs = bool(skip_obs)
 
         # the probe: a copy of the env reset to the (first) layout, which fixes the components
-        probe = copy.deepcopy(self._u)
-        probe.reset(seed=0 if self.fixed_layout is None else self.fixed_layout)
+        self._probe = copy.deepcopy(self._u)
+        probe = self._new_probe()
         self._dummy_obs = probe.gen_obs()  # what gen_obs returns while it is skipped
         self._arrange(probe)
         layout = _Layout(probe)
         self._probe_layout = layout
-        self._probe = probe
         width, height = int(probe.grid.width), int(probe.grid.height)
         self.grid_shape = (height, width)
         """``(height, width)`` of MiniGrid's grid (rows are ``y``, columns ``x``)."""
@@ -508,6 +511,12 @@ class MiniGridState(gym.Wrapper[np.ndarray, np.int64, Any, Any], gym.utils.Recor
             return fn(*args, **kwargs)
         finally:
             del u.gen_obs
+
+    def _new_probe(self) -> Any:
+        """A copy of the MiniGrid env reset to the (first) layout, before goal and start."""
+        probe = copy.deepcopy(self._probe)
+        probe.reset(seed=0 if self.fixed_layout is None else self.fixed_layout)
+        return probe
 
     def _arrange(self, u: Any) -> None:
         """Apply ``goal`` and ``start`` to the freshly generated grid of ``u``."""
@@ -865,15 +874,11 @@ class MiniGridState(gym.Wrapper[np.ndarray, np.int64, Any, Any], gym.utils.Recor
         Raises:
             ValueError / TypeError: as ``goal`` of the constructor (checked on the probe layout).
         """
-        if goal is True:
-            raise ValueError("goal must be None, False or a cell (x, y), got True")
-        new = goal if goal is None or goal is False else _cell_arg(goal, "goal", False)
+        new = _goal_arg(goal)
         old = self.goal
-        self.goal = new  # type: ignore[assignment]
+        self.goal = new
         try:
-            probe = copy.deepcopy(self._probe)
-            probe.reset(seed=0 if self.fixed_layout is None else self.fixed_layout)
-            self._arrange(probe)
+            self._arrange(self._new_probe())
         except (ValueError, TypeError):
             self.goal = old
             raise
@@ -889,8 +894,7 @@ class MiniGridState(gym.Wrapper[np.ndarray, np.int64, Any, Any], gym.utils.Recor
             >>> env.free_cells()
             [(2, 1), (3, 1), (1, 2), (2, 2), (3, 2), (1, 3), (2, 3), (3, 3)]
         """
-        probe = copy.deepcopy(self._probe)
-        probe.reset(seed=0 if self.fixed_layout is None else self.fixed_layout)
+        probe = self._new_probe()
         for i, obj in enumerate(probe.grid.grid):
             if obj is not None and obj.type == "goal":
                 probe.grid.grid[i] = None
