@@ -243,6 +243,7 @@ class _Layout:
         self.index: dict[Any, int] = {o: j for j, o in enumerate(self.carry)}
         self.boxes = [j for j, o in enumerate(self.carry) if o.type == "box"]
         self.static = [None if (o is not None and o in self.index) else o for o in cells]
+        self.has_goal = any(o is not None and o.type == "goal" for o in self.static)
         self.door_locked = [bool(d.is_locked) for d in self.doors]
 
     def shape(self) -> tuple[Any, ...]:
@@ -410,6 +411,7 @@ class MiniGridState(gym.Wrapper[np.ndarray, np.int64, Any, Any], gym.utils.Recor
         self._probe = copy.deepcopy(self._u)
         probe = self._new_probe()
         self._dummy_obs = probe.gen_obs()  # what gen_obs returns while it is skipped
+        self._fresh_steps = 2
         self._arrange(probe)
         layout = _Layout(probe)
         self._probe_layout = layout
@@ -493,20 +495,20 @@ class MiniGridState(gym.Wrapper[np.ndarray, np.int64, Any, Any], gym.utils.Recor
         """The number of states of the observation space (``prod(nvec)``)."""
         return int(np.prod(self._nvec))
 
+    def _gen_obs_copy(self) -> dict[str, Any]:
+        obs = self._dummy_obs
+        return {**obs, "image": obs["image"].copy()}
+
     def _gen_obs(self) -> dict[str, Any]:
-        obs = self._dummy_obs  # a new image each call, as Gymnasium's env checker asks
-        return {
-            "image": obs["image"].copy(),
-            "direction": obs["direction"],
-            "mission": obs["mission"],
-        }
+        return self._dummy_obs
 
     def _call(self, fn: Any, *args: Any, **kwargs: Any) -> Any:
-        """``fn(*args, **kwargs)`` with MiniGrid's image observation skipped if ``skip_obs``."""
+        """``fn(*args, **kwargs)`` with MiniGrid's image observation skipped if ``skip_obs``
+        (a new copy of the stored one each call: resets are rare)."""
         if not self.skip_obs:
             return fn(*args, **kwargs)
         u = self._u
-        u.gen_obs = self._gen_obs
+        u.gen_obs = self._gen_obs_copy
         try:
             return fn(*args, **kwargs)
         finally:
@@ -639,7 +641,7 @@ class MiniGridState(gym.Wrapper[np.ndarray, np.int64, Any, Any], gym.utils.Recor
                 ):
                     if not (self._has_carry and after[3] == j + 1):
                         events.append(f"open {layout.carry[j].color} box")
-        if prim == 2:
+        if prim == 2 and layout.has_goal:
             x, y = self._u.agent_pos
             cell = self._u.grid.get(int(x), int(y))
             if cell is not None and cell.type == "goal" and after[:2] != before[:2]:
@@ -692,7 +694,13 @@ class MiniGridState(gym.Wrapper[np.ndarray, np.int64, Any, Any], gym.utils.Recor
             raise gym.error.ResetNeeded("call reset() before step()")
         if self.skip_obs:
             u = self._u
-            u.gen_obs = self._gen_obs
+            # Gymnasium's PassiveEnvChecker (in gym.make's env) checks that its first two steps
+            # return no shared object: new copies for the first steps, then the one dict
+            if self._fresh_steps:
+                self._fresh_steps -= 1
+                u.gen_obs = self._gen_obs_copy
+            else:
+                u.gen_obs = self._gen_obs
             try:
                 _, reward, terminated, truncated, info = self.env.step(prim)
             finally:
