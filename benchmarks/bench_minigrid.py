@@ -26,13 +26,16 @@ Three parts, each written to ``OUT/results.json`` (and rendered to ``OUT/table.m
   start there. Summary per world: seeds with a skill whose subgoal holds the key ("key picked
   up"), whose subgoal has the door open ("door open"), and seeds where some option run from
   the start picks up the key / opens the door.
+- ``events_all``: the same with all seven actions (``actions="all"``: drop too, so the
+  observation also holds where the key lies).
 
 Run (all three; minutes on 2 cores)::
 
     python benchmarks/bench_minigrid.py --jobs 2
 
 ``--parts speed,fourrooms`` runs some; ``--resume`` keeps parts already in ``OUT/results.json``
-(a finished part is written at once); without it an existing results file is refused.
+(a finished part is written at once; ``--redo`` runs the listed ones again); without it an
+existing results file is refused.
 ``--render`` only rewrites ``OUT/table.md`` from ``OUT/results.json``. Nothing here chooses a
 setting: every number is of the package defaults.
 """
@@ -65,7 +68,7 @@ EPISODES = 100
 STEP_CAP = 1000
 SKILLS = 4
 METHODS = ("q_learning", "random", "smile")
-PARTS = ("speed", "fourrooms", "events")
+PARTS = ("speed", "fourrooms", "events", "events_all")
 
 
 # --- speed ---------------------------------------------------------------------------------
@@ -105,9 +108,9 @@ def part_speed(args: argparse.Namespace) -> dict[str, Any]:
 
 
 # --- development ---------------------------------------------------------------------------
-def _develop(task: tuple[str, int, str, int]) -> dict[str, Any]:
-    env_id, dev, rule, skills = task
-    env = make_minigrid(env_id, develop=True)
+def _develop(task: tuple[str, int, str, int, str]) -> dict[str, Any]:
+    env_id, dev, rule, skills, actions = task
+    env = make_minigrid(env_id, develop=True, actions=actions)
     t, cpu = time.perf_counter(), time.process_time()
     agent = SMILe(env, seed=dev, subgoal_rule=rule)
     options = agent.develop(skills)
@@ -159,7 +162,7 @@ def _ci(values: list[float]) -> list[float]:
 
 
 def part_fourrooms(args: argparse.Namespace) -> dict[str, Any]:
-    devs = [(FOUR_ROOMS, d, rule, SKILLS) for d in range(args.dev_seeds) for rule in
+    devs = [(FOUR_ROOMS, d, rule, SKILLS, "auto") for d in range(args.dev_seeds) for rule in
             ("smile", "random")]  # fmt: skip
     t0 = time.perf_counter()
     developed = run_tasks(_develop, devs, args.jobs, desc="develop FourRooms")
@@ -228,10 +231,10 @@ class _EventLog(gym.Wrapper):
         return out
 
 
-def _run_skills(env_id: str, options: OptionSet) -> list[dict[str, Any]]:
+def _run_skills(env_id: str, options: OptionSet, actions: str) -> list[dict[str, Any]]:
     runs = []
     for k in range(len(options)):
-        env = _EventLog(make_minigrid(env_id, develop=True))
+        env = _EventLog(make_minigrid(env_id, develop=True, actions=actions))
         wrapper = OptionsWrapper(env, options, gamma=TASK["gamma"], max_option_steps=STEP_CAP)
         wrapper.reset(seed=0)
         a = options.n_primitive + k
@@ -250,16 +253,17 @@ def _run_skills(env_id: str, options: OptionSet) -> list[dict[str, Any]]:
     return runs
 
 
-def _develop_events(task: tuple[str, int, str, int]) -> dict[str, Any]:
+def _develop_events(task: tuple[str, int, str, int, str]) -> dict[str, Any]:
     out = _develop(task)
     options = OptionSet.from_bytes(bytes.fromhex(out.pop("options")))
-    out["skill_runs"] = _run_skills(task[0], options)
+    out["skill_runs"] = _run_skills(task[0], options, task[4])
     return out
 
 
-def part_events(args: argparse.Namespace) -> dict[str, Any]:
-    tasks = [(w, d, "smile", SKILLS) for w in EVENT_WORLDS for d in range(args.event_seeds)]
-    runs = run_tasks(_develop_events, tasks, args.jobs, desc="develop DoorKey / Unlock")
+def part_events(args: argparse.Namespace, actions: str = "auto") -> dict[str, Any]:
+    tasks = [(w, d, "smile", SKILLS, actions) for w in EVENT_WORLDS
+             for d in range(args.event_seeds)]  # fmt: skip
+    runs = run_tasks(_develop_events, tasks, args.jobs, desc=f"DoorKey / Unlock ({actions})")
     summary = {}
     for world in EVENT_WORLDS:
         mine = [r for r in runs if r["env"] == world]
@@ -279,7 +283,11 @@ def part_events(args: argparse.Namespace) -> dict[str, Any]:
             ),
             "develop_cpu_s": _ci([r["cpu_s"] for r in mine]),
         }
-    return {"runs": runs, "summary": summary}
+    return {"actions": actions, "runs": runs, "summary": summary}
+
+
+def part_events_all(args: argparse.Namespace) -> dict[str, Any]:
+    return part_events(args, actions="all")
 
 
 # --- report --------------------------------------------------------------------------------
@@ -297,6 +305,38 @@ def _state(s: dict[str, Any]) -> str:
         parts.append(f"holding the {s['carrying']}" if s["carrying"] else "empty-handed")
     parts += [f"{k.replace('@', ' at ')} {v}" for k, v in s.items() if k.startswith("door")]
     return ", ".join(parts)
+
+
+def _render_events(ev: dict[str, Any]) -> list[str]:
+    actions = {
+        "auto": "actions left / right / forward / pickup / toggle",
+        "all": 'all seven actions (`actions="all"`: drop too, so the key\'s position is observed)',
+    }[ev.get("actions", "auto")]
+    lines = [
+        "",
+        f"## DoorKey and Unlock, {actions}: what SMILe's skills reach (4 skills, goal removed)",
+        "",
+        "| world | seeds | a subgoal holds the key | a subgoal has the door open | "
+        "an option from the start picks up the key | ... opens the door | develop CPU s |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for world, row in ev["summary"].items():
+        lines.append(
+            f"| {world} | {row['seeds']} | {row['subgoal_holds_key']} | "
+            f"{row['subgoal_door_open']} | {row['option_from_start_picks_key']} | "
+            f"{row['option_from_start_opens_door']} | {_fmt(row['develop_cpu_s'], 1)} |"
+        )
+    lines += ["", "Skills per seed (subgoal; events of its option run from the start):", ""]
+    for r in ev["runs"]:
+        lines.append(f"- {r['env']} seed {r['dev_seed']}:")
+        for k, (s, run) in enumerate(zip(r["subgoal_states"], r["skill_runs"])):
+            if run["from_start"]:
+                what = ", ".join(run["events"]) or "no event"
+                what += "; reaches its subgoal" if run["reached"] else "; stops short"
+            else:
+                what = "cannot start at the start state"
+            lines.append(f"  {k + 1}. {_state(s)} ({what})")
+    return lines
 
 
 def render(results: dict[str, Any]) -> str:
@@ -368,32 +408,10 @@ def render(results: dict[str, Any]) -> str:
             if r["subgoal_rule"] == "smile":
                 where = "; ".join(_state(x) for x in r["subgoal_states"])
                 lines.append(f"- seed {r['dev_seed']}: {where}")
-    ev = results.get("events")
-    if ev:
-        lines += [
-            "",
-            "## DoorKey and Unlock: what SMILe's skills reach (4 skills, goal removed)",
-            "",
-            "| world | seeds | a subgoal holds the key | a subgoal has the door open | "
-            "an option from the start picks up the key | ... opens the door | develop CPU s |",
-            "|---|---|---|---|---|---|---|",
-        ]
-        for world, row in ev["summary"].items():
-            lines.append(
-                f"| {world} | {row['seeds']} | {row['subgoal_holds_key']} | "
-                f"{row['subgoal_door_open']} | {row['option_from_start_picks_key']} | "
-                f"{row['option_from_start_opens_door']} | {_fmt(row['develop_cpu_s'], 1)} |"
-            )
-        lines += ["", "Skills per seed (subgoal; events of its option run from the start):", ""]
-        for r in ev["runs"]:
-            lines.append(f"- {r['env']} seed {r['dev_seed']}:")
-            for k, (s, run) in enumerate(zip(r["subgoal_states"], r["skill_runs"])):
-                if run["from_start"]:
-                    what = ", ".join(run["events"]) or "no event"
-                    what += "; reaches its subgoal" if run["reached"] else "; stops short"
-                else:
-                    what = "cannot start at the start state"
-                lines.append(f"  {k + 1}. {_state(s)} ({what})")
+    for key in ("events", "events_all"):
+        ev = results.get(key)
+        if ev:
+            lines += _render_events(ev)
     return "\n".join(lines) + "\n"
 
 
@@ -423,6 +441,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--jobs", type=int, default=1)
     p.add_argument("--resume", action="store_true", help="keep the parts already in OUT")
+    p.add_argument("--redo", action="store_true", help="with --resume: run --parts again")
     p.add_argument("--render", action="store_true", help="only rewrite OUT/table.md")
     args = p.parse_args(argv)
     parts = [x for x in args.parts.split(",") if x]
@@ -439,7 +458,7 @@ def main(argv: list[str] | None = None) -> int:
                 p.error(f"{path} exists: pass --resume to add parts to it, or another --out")
             results = json.loads(path.read_text()) if path.exists() else {}
             for part in parts:
-                if part in results:
+                if part in results and not args.redo:
                     print(f"{part}: kept from {path}")
                     continue
                 t = time.perf_counter()
