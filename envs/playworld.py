@@ -580,35 +580,68 @@ class PlayworldEnv(gym.Env[np.ndarray, np.int64]):
         rows: list[int] = []
         cols: list[int] = []
         vals: list[float] = []
+        for row, col, prob, _events in self._transitions():
+            rows.append(row)
+            cols.append(col)
+            vals.append(prob)
+        P = sp.csr_array((vals, (rows, cols)), shape=(n * 3, n))  # duplicates are summed
+        if sparse:
+            return P
+        return P.toarray().reshape(n, 3, n)
+
+    def transition_events(self) -> dict[str, Any]:
+        """The salient events of each transition of :meth:`transition_matrix`: ``{name:
+        counts}``, ``counts`` a ``scipy.sparse.csr_array`` of shape ``(n_true_states * 3,
+        n_true_states)`` (row ``s * 3 + a``) holding 1 where a step ``s --a--> s'`` reports
+        ``name`` in ``info["events"]`` (what ``smile_sb3.engine.TabularWorld.from_env`` reads,
+        so that the compiled engine's babbling counts the events as the env reports them).
+
+        Example:
+            >>> env = PlayworldEnv()
+            >>> ev = env.transition_events()
+            >>> sorted(ev), int(ev["light_on"].sum()) == int(ev["light_off"].sum())
+            (['charge', 'door_close', 'door_open', 'light_off', 'light_on'], True)
+        """
+        import scipy.sparse as sp
+
+        n = self.n_true_states
+        found: dict[str, tuple[list[int], list[int]]] = {name: ([], []) for name in EVENT_NAMES}
+        for row, col, _prob, events in self._transitions():
+            for name in events:
+                found[name][0].append(row)
+                found[name][1].append(col)
+        return {
+            name: sp.csr_array((np.ones(len(r)), (r, c)), shape=(n * 3, n))
+            for name, (r, c) in found.items()
+        }
+
+    def _transitions(self) -> Any:
+        """Every outcome ``(row s * 3 + a, next state, probability, events)`` of every true
+        state and action, in the order :meth:`transition_matrix` sums them."""
         nvec = tuple(int(v) for v in self._true_nvec)
         for sid, idx in enumerate(np.ndindex(*nvec)):
             s: _State = idx
             if not self._free[s[0], s[1]]:
                 for a in range(3):
-                    rows.append(sid * 3 + a)
-                    cols.append(sid)
-                    vals.append(1.0)
+                    yield sid * 3 + a, sid, 1.0, _NO_EVENTS
                 continue
             p_fail = self._dark_fail if s[3] == 0 else 0.0
             for a in range(3):
                 nxt, events = self._effect(s, a)
-                outcomes = ((p_fail, s, False), (1.0 - p_fail, nxt, "charge" in events))
-                for prob, s2, charged in outcomes:
+                outcomes = (
+                    (p_fail, s, False, _NO_EVENTS),
+                    (1.0 - p_fail, nxt, "charge" in events, events),
+                )
+                for prob, s2, charged, evs in outcomes:
                     if prob == 0.0:
                         continue
                     if self._decay > 0.0 and s2[5] > 0 and not charged:
                         low = (*s2[:5], s2[5] - 1)
-                        rows.append(sid * 3 + a)
-                        cols.append(int(np.ravel_multi_index(low, nvec)))
-                        vals.append(prob * self._decay)
+                        yield sid * 3 + a, int(np.ravel_multi_index(low, nvec)), (
+                            prob * self._decay
+                        ), evs
                         prob *= 1.0 - self._decay
-                    rows.append(sid * 3 + a)
-                    cols.append(int(np.ravel_multi_index(s2, nvec)))
-                    vals.append(prob)
-        P = sp.csr_array((vals, (rows, cols)), shape=(n * 3, n))  # duplicates are summed
-        if sparse:
-            return P
-        return P.toarray().reshape(n, 3, n)
+                    yield sid * 3 + a, int(np.ravel_multi_index(s2, nvec)), prob, evs
 
     def tabular_description(self) -> dict[str, Any]:
         """Reward, terminal states, start and observations of the current task, beside

@@ -34,6 +34,65 @@ class TransitionModel:
         self.action_counts: dict[tuple[int, int, int], int] = {}
         self.n_updates = 0
 
+    @classmethod
+    def from_decisions(
+        cls,
+        n_states: int | None,
+        states: np.ndarray,
+        actions: np.ndarray,
+        next_states: np.ndarray,
+    ) -> TransitionModel:
+        """The model of the decisions ``states[i] --actions[i]--> next_states[i]``, as if each
+        had been passed to :meth:`update` (the compiled engine's babbling log; the matrices do
+        not depend on the order).
+
+        Example:
+            >>> m = TransitionModel.from_decisions(3, np.array([0, 0, 1]), np.array([1, 1, 0]),
+            ...                                    np.array([1, 1, 2]))
+            >>> m.counts, m.action_counts, m.n_updates
+            ({(0, 1): 2, (1, 2): 1}, {(0, 1, 1): 2, (1, 0, 2): 1}, 3)
+        """
+        s = np.asarray(states, dtype=np.int64)
+        a = np.asarray(actions, dtype=np.int64)
+        s2 = np.asarray(next_states, dtype=np.int64)
+        if not s.shape == a.shape == s2.shape or s.ndim != 1:
+            raise ValueError(
+                "states, actions and next_states must be 1-D arrays of one length, got shapes "
+                f"{s.shape}, {a.shape} and {s2.shape}"
+            )
+        model = cls(n_states)
+        if not s.size:
+            return model
+        top = int(max(s.max(), s2.max()))
+        if min(int(s.min()), int(s2.min()), int(a.min())) < 0:
+            raise ValueError("state and action ids must be >= 0")
+        if model._n_fixed is not None and top >= model._n_fixed:
+            raise ValueError(f"state id {top} is outside the model's n_states={model._n_fixed}")
+        n_s, n_a = top + 1, int(a.max()) + 1
+        span = n_s * n_a * n_s
+        if span < 2**62:  # one int64 key per decision
+            key = (s * n_a + a) * n_s + s2
+            if span <= max(1 << 22, 8 * key.size):  # small key space: count by bincount
+                counts = np.bincount(key, minlength=span)
+                keys = np.flatnonzero(counts)
+                counts = counts[keys]
+            else:
+                keys, counts = np.unique(key, return_counts=True)
+            sa, sj_ = np.divmod(keys, n_s)
+            triples = np.stack([sa // n_a, sa % n_a, sj_], axis=1)
+        else:
+            triples, counts = np.unique(np.stack([s, a, s2], axis=1), axis=0, return_counts=True)
+        model.action_counts = dict(zip(map(tuple, triples.tolist()), counts.tolist()))
+        pair, pair_counts = np.unique(triples[:, 0] * n_s + triples[:, 2], return_inverse=True)
+        totals = np.bincount(pair_counts.ravel(), weights=counts, minlength=pair.size)
+        si, sj = np.divmod(pair, n_s)
+        model.counts = dict(
+            zip(zip(si.tolist(), sj.tolist()), totals.astype(np.int64).tolist())
+        )
+        model.n_updates = int(s.size)
+        model._max_id = top
+        return model
+
     @property
     def n_states(self) -> int:
         """Number of states of the matrices returned."""

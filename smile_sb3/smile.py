@@ -13,7 +13,7 @@ import zipfile
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -33,7 +33,13 @@ from smile_sb3.skills.tabular import TabularSkillLearner
 from smile_sb3.spaces import PerState, StateIndexer
 from smile_sb3.wrappers.options_wrapper import OptionsWrapper
 
-__all__ = ["IterationRecord", "SMILe", "SkillLearner", "TabularSkillLearner"]
+if TYPE_CHECKING:  # the engine (numba) is imported when it runs, not with smile_sb3
+    from smile_sb3.engine import EngineEnv, OptionArrays, TabularWorld
+
+__all__ = ["ENGINES", "IterationRecord", "SMILe", "SkillLearner", "TabularSkillLearner"]
+
+ENGINES = ("auto", "compiled", "python")
+"""The values of ``SMILe(engine=...)`` (``smile-sb3 develop --engine``)."""
 
 CHECKPOINT_VERSION = 1
 _CUSTOM = "<custom callable>"
@@ -89,6 +95,9 @@ class IterationRecord:
     visited_rule_scores: list[float | None] = field(default_factory=list)
     """For a rule other than ``"smile"``: its score at each of ``visited_states`` (``None``
     where it gives none); the SMILe rule's scores are ``visited_interest``."""
+    engines: dict[str, str] = field(default_factory=dict)
+    """Where each phase ran: ``{"babbling": ..., "acquisition": ...}``, each ``"compiled"``
+    (the numba engine) or ``"python"`` (the wrappers; see ``SMILe(engine=...)``)."""
 
     # --- dense views over all n_states states (built on access; large for large spaces) ---
     def dense(self, name: str) -> np.ndarray:
@@ -224,6 +233,21 @@ class SMILe:
             :class:`~smile_sb3.skills.SkillTask` (the env, ``O^k``, the indexer, the subgoal
             and :attr:`acquisition_settings`) and a seed.
         checkpoint_dir: if set, a checkpoint is written there (atomically) after every skill.
+        engine: where babbling and skill acquisition run: ``"auto"`` (the default) on the
+            compiled engine (:mod:`smile_sb3.engine`) where the env describes itself
+            (:meth:`~smile_sb3.engine.TabularWorld.from_env`: ``transition_matrix()`` +
+            ``tabular_description()``, a toy-text ``P``, or the state hook ``get_state()`` /
+            ``set_state()``), with no wrapper around it but ``TimeLimit`` and the like
+            (:data:`~smile_sb3.engine.development.SAFE_WRAPPERS`), and where the phase's learner
+            and options can run there (the tabular skill learner; tabular options), on the
+            Python path otherwise (:attr:`engine_reason` says why); ``"compiled"``: always the
+            engine (a clear error where it cannot); ``"python"``: always the wrappers (the
+            reference). Both paths have the same semantics; their random numbers differ, so
+            results agree in distribution, not bit for bit (``IterationRecord.engines`` says
+            where each phase ran).
+        world: the :class:`~smile_sb3.engine.TabularWorld` of ``env`` for the engine, for an
+            env that cannot describe itself (e.g. ``smile_sb3.engine.tabulate(env)`` of a
+            deterministic one); it must be the world of ``env`` as wrapped.
 
     Example:
         >>> import gymnasium as gym, smile_sb3
@@ -261,6 +285,8 @@ class SMILe:
         max_option_steps: int | None = 1000,
         skill_learner: SkillLearner | None = None,
         checkpoint_dir: str | os.PathLike[str] | None = None,
+        engine: str = "auto",
+        world: TabularWorld | None = None,
     ) -> None:
         if not isinstance(env, gym.Env):
             raise TypeError(f"env must be a gymnasium.Env, got {type(env).__name__}")
@@ -335,6 +361,21 @@ class SMILe:
             )
         get_local_interest(local_interest)  # ValueError on an unknown name
         get_subgoal_rule(subgoal_rule)  # ValueError on an unknown name
+        if engine not in ENGINES:
+            raise ValueError(
+                f"engine must be one of {', '.join(map(repr, ENGINES))}, got {engine!r}"
+            )
+        if world is not None and engine == "python":
+            raise ValueError(
+                "world= is the compiled engine's description of env; with engine='python' it "
+                "would be ignored: drop it, or use engine='auto' or 'compiled'"
+            )
+        if engine == "compiled" and not getattr(learner, "engine_acquisition", False):
+            raise ValueError(
+                f"engine='compiled' runs skill acquisition on the engine, which "
+                f"{type(learner).__name__} does not (only TabularSkillLearner does): use "
+                "engine='auto' (babbling compiled, acquisition on the Python path) or 'python'"
+            )
         self.env = env
         if seed is None:
             seed = int(np.random.SeedSequence().generate_state(1)[0])
@@ -367,6 +408,13 @@ class SMILe:
         self.records: list[IterationRecord] = []
         self.model: TransitionModel | None = None
         self.flattened = False
+        self.engine = engine
+        self.world = world
+        self.engine_reason: str | None = None
+        """Why ``engine="auto"`` runs a phase on the Python path (``None``: it has not)."""
+        self._engine_env: EngineEnv | None | bool = None  # False: the env cannot be compiled
+        if engine == "compiled":
+            self.engine_env()  # a clear error now, not in the first phase
 
     # --- configuration (for checkpoints) -------------------------------------------------
     _CONFIG = (
@@ -388,6 +436,7 @@ class SMILe:
         "initiation_coverage",
         "option_termination",
         "max_option_steps",
+        "engine",
     )
 
     def get_config(self) -> dict[str, Any]:
@@ -395,9 +444,13 @@ class SMILe:
         for key in ("local_interest", "initiation_rule", "subgoal_rule"):
             val = getattr(self, key)
             cfg[key] = val if isinstance(val, str) else _CUSTOM
+        learner = self.skill_learner
         cfg["skill_learner"] = (
-            "tabular" if type(self.skill_learner) is TabularSkillLearner else _CUSTOM
+            "tabular"
+            if type(learner) is TabularSkillLearner and learner.is_paper_learner
+            else _CUSTOM
         )
+        cfg["world"] = None if self.world is None else _CUSTOM
         return cfg
 
     @property
@@ -422,9 +475,92 @@ class SMILe:
     def _n_states(self) -> int:
         return self.indexer.n_states
 
+    # --- the engine ------------------------------------------------------------------------
+    def engine_env(self) -> EngineEnv | None:
+        """The compiled engine's view of :attr:`env` (world and step cap), or ``None`` where
+        the phases run on the Python path (``engine="python"``, or ``"auto"`` and the env cannot
+        describe itself: :attr:`engine_reason` says why). Made once.
+
+        Raises:
+            smile_sb3.engine.WorldDescriptionError: ``engine="compiled"`` and the env cannot be
+                run on the engine (the message says why and what to do).
+        """
+        if self.engine == "python":
+            return None
+        if self._engine_env is None:
+            from smile_sb3.engine import EngineEnv, WorldDescriptionError
+
+            try:
+                self._engine_env = EngineEnv.of(self.env, self.world)
+            except (WorldDescriptionError, ValueError) as exc:
+                if self.engine == "compiled":
+                    raise
+                self._engine_env = False
+                self.engine_reason = str(exc)
+        return self._engine_env or None
+
+    def _engine_options(self, phase: str) -> tuple[EngineEnv, OptionArrays] | None:
+        """The engine and ``O^k`` as arrays for ``phase``, or ``None`` for the Python path."""
+        eng = self.engine_env()
+        if eng is None:
+            return None
+        from smile_sb3.engine import OptionArrays
+
+        try:
+            arrays = OptionArrays(
+                self.options, eng.world.n_observations, eng.world.n_actions,
+                self.indexer.observation,
+            )
+        except (TypeError, ValueError) as exc:
+            if self.engine == "compiled":
+                raise TypeError(f"engine='compiled' cannot run {phase}: {exc}") from exc
+            self.engine_reason = f"{phase}: {exc}"
+            return None
+        return eng, arrays
+
     # --- phases --------------------------------------------------------------------------
     def babble(self, seed: int, record: IterationRecord | None = None) -> TransitionModel:
-        """One babbling phase with ``O^k``; returns the decision-level transition model."""
+        """One babbling phase with ``O^k``; returns the decision-level transition model.
+
+        On the compiled engine where it can (see ``engine``), on the ``OptionsWrapper``
+        otherwise: the same decisions, counts and events in distribution.
+        """
+        compiled = self._engine_options("babbling")
+        if compiled is not None:
+            from smile_sb3.engine.development import babble
+
+            res = babble(
+                *compiled,
+                seed=seed,
+                episodes=self.babbling_episodes,
+                episode_steps=self.babbling_episode_steps,
+                max_option_steps=self.max_option_steps,
+                gamma=self.gamma,
+            )
+            model, prims, decisions, events = (
+                res.model, res.primitive_steps, res.decisions, res.events,
+            )
+        else:
+            model, prims, decisions, events = self._babble_python(seed)
+        if record is not None:
+            states = model.states()
+            record.n_states = max(self._n_states(), model.n_states)
+            record.visited_states = states.tolist()
+            record.visited_counts = model.out_counts(states).astype(np.int64).tolist()
+            record.events = dict(sorted(events.items()))
+            record.steps["babbling_primitive"] = record.steps.get("babbling_primitive", 0) + prims
+            record.steps["babbling_decisions"] = (
+                record.steps.get("babbling_decisions", 0) + decisions
+            )
+            record.steps["babbling_episodes"] = (
+                record.steps.get("babbling_episodes", 0) + self.babbling_episodes
+            )
+            record.engines["babbling"] = "python" if compiled is None else "compiled"
+        return model
+
+    def _babble_python(self, seed: int) -> tuple[TransitionModel, int, int, dict[str, int]]:
+        """Babbling on the ``OptionsWrapper`` (the reference): model, primitive steps,
+        decisions and event counts."""
         wrapper = OptionsWrapper(
             self.env,
             self.options,
@@ -461,20 +597,7 @@ class SMILe:
                 if term or trunc:
                     break
             obs, _ = wrapper.reset()
-        if record is not None:
-            states = model.states()
-            record.n_states = max(self._n_states(), model.n_states)
-            record.visited_states = states.tolist()
-            record.visited_counts = model.out_counts(states).astype(np.int64).tolist()
-            record.events = dict(sorted(events.items()))
-            record.steps["babbling_primitive"] = record.steps.get("babbling_primitive", 0) + prims
-            record.steps["babbling_decisions"] = (
-                record.steps.get("babbling_decisions", 0) + decisions
-            )
-            record.steps["babbling_episodes"] = (
-                record.steps.get("babbling_episodes", 0) + self.babbling_episodes
-            )
-        return model
+        return model, prims, decisions, events
 
     def motivate(self, model: TransitionModel, record: IterationRecord | None = None) -> int | None:
         """The motivating phase: the subgoal rule on the babbling model; a subgoal or ``None``.
@@ -555,10 +678,21 @@ class SMILe:
     def acquire(self, subgoal: int, seed: int, record: IterationRecord | None = None) -> Option:
         """Skill acquisition: learn an option over ``O^{k-1}`` that reaches ``subgoal``.
 
-        The skill learner learns the option; this sets its initiation set (from the decision
-        visits of the acquisition, by ``initiation_rule``), name and meta.
+        The skill learner learns the option (on the compiled engine where it and the env can,
+        see ``engine``); this sets its initiation set (from the decision visits of the
+        acquisition, by ``initiation_rule``), name and meta.
         """
-        task = SkillTask(self.env, self.options, self.indexer, subgoal, self.acquisition_settings)
+        compiled = None
+        if getattr(self.skill_learner, "engine_acquisition", False):
+            compiled = self._engine_options("acquisition")
+        task = SkillTask(
+            self.env,
+            self.options,
+            self.indexer,
+            subgoal,
+            self.acquisition_settings,
+            engine=None if compiled is None else compiled[0],
+        )
         skill = self.skill_learner.acquire(task, seed)
         if not isinstance(skill, AcquiredSkill):
             raise TypeError(
@@ -585,6 +719,7 @@ class SMILe:
             record.steps["acquisition_episodes"] = int(steps.get("episodes", 0))
             record.steps["acquisition_reached"] = int(steps.get("reached", 0))
             record.initiation_size = int(option.initiation.sum())
+            record.engines["acquisition"] = getattr(skill, "engine", "python")
         return option
 
     def _initiation_set(self, counts: np.ndarray, subgoal: int) -> np.ndarray:
@@ -768,6 +903,12 @@ class SMILe:
         seed = cfg.pop("seed")
         learner = cfg.pop("skill_learner", "tabular")
         cfg.setdefault("option_termination", "subgoal")  # checkpoints from before the field
+        cfg.setdefault("engine", "python")  # checkpoints from before the engine developed
+        if cfg.pop("world", None) == _CUSTOM and "world" not in overrides:
+            raise ValueError(
+                f"checkpoint {p} was made with a world given to SMILe (not saved): pass "
+                "world=... to SMILe.resume"
+            )
         if learner == _CUSTOM and "skill_learner" not in overrides:
             raise ValueError(
                 f"checkpoint {p} was made with a skill learner other than the tabular one (not "

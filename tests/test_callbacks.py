@@ -32,6 +32,7 @@ def _small_agent(env: gym.Env[Any, Any], seed: int = 0) -> SMILe:
         babbling_episode_steps=300,
         acquisition_episodes=15,
         acquisition_episode_steps=100,
+        engine="python",  # these fixtures were chosen on the Python path's random streams
     )
 
 

@@ -37,6 +37,7 @@ Example:
     True
 """
 
+from smile_sb3.engine.development import EngineEnv
 from smile_sb3.engine.learner import (
     TIE_BREAKS,
     CompiledQLearning,
@@ -45,15 +46,20 @@ from smile_sb3.engine.learner import (
     warm_up,
 )
 from smile_sb3.engine.options import OptionArrays
-from smile_sb3.engine.world import TabularWorld, WorldDescriptionError
+from smile_sb3.engine.sources import StateHook, TabulationError
+from smile_sb3.engine.world import TabularWorld, WorldDescriptionError, tabulate
 
 __all__ = [
     "TIE_BREAKS",
     "CompiledQLearning",
+    "EngineEnv",
     "EngineTask",
     "OptionArrays",
+    "StateHook",
     "TabularWorld",
+    "TabulationError",
     "WorldDescriptionError",
     "learn_many",
+    "tabulate",
     "warm_up",
 ]

@@ -9,6 +9,8 @@ the task; the stream does not depend on the thread or process that runs the task
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -137,13 +139,25 @@ def _choose(
     return -1
 
 
+@njit(cache=True, inline="always")
+def _start(start_states: np.ndarray, start_cum: np.ndarray, st: np.uint64) -> tuple[int, np.uint64]:
+    """A start state drawn from the start distribution (no draw for a single start)."""
+    k0 = 0
+    n_start = start_states.shape[0]
+    if n_start > 1:
+        u, st = _uniform(st)
+        while k0 < n_start - 1 and u >= start_cum[k0]:
+            k0 += 1
+    return start_states[k0], st
+
+
 @njit(cache=True)
 def run_episodes(
     indptr: np.ndarray,
     nxt: np.ndarray,
     cum: np.ndarray,
     rew: np.ndarray,
-    terminal: np.ndarray,
+    tterm: np.ndarray,
     start_states: np.ndarray,
     start_cum: np.ndarray,
     obs_of: np.ndarray,
@@ -164,60 +178,102 @@ def run_episodes(
     interrupt: bool,
     intra: bool,
     tie: int,
+    learn: bool,
+    decision_cap: int,
+    subgoal: int,
+    intrinsic: float,
+    walk_max: int,
+    visits: np.ndarray,
+    log: np.ndarray,
     lengths: np.ndarray,
     decisions: np.ndarray,
     terminated: np.ndarray,
     err: np.ndarray,
+    totals: np.ndarray,
 ) -> None:
     """Run ``episodes`` episodes of SMDP Q-learning; update ``q`` and ``rng`` in place.
 
     The semantics are those of ``OptionsWrapper`` + ``OptionQLearning`` (see
     :mod:`smile_sb3.engine`): after every primitive step of an option, the options on the
     call stack that terminate in the new state return (innermost first); the decision ends
-    when the stack is empty, the episode terminated or was truncated (``step_cap``), the
-    top-level option ran ``max_opt`` steps, the new state is in ``interrupt_at``, or (with
-    ``interrupt``, asked only where the top-level option itself does not terminate) the
-    top-level option is unavailable there or valued below the best available action. Per
-    episode: primitive steps, decisions and termination go to ``lengths``, ``decisions``,
-    ``terminated``. ``err`` gets ``[1, caller, callee, state]`` if
-    an option calls an option outside its initiation set (the wrapper raises then).
+    when the stack is empty, the episode terminated (``tterm`` of the transition taken) or was
+    truncated (``step_cap`` primitive steps since the reset), the top-level option ran
+    ``max_opt`` steps, the new state is in ``interrupt_at``, or (with ``interrupt``, asked
+    only where the top-level option itself does not terminate) the top-level option is
+    unavailable there or valued below the best available action. Per episode: primitive steps,
+    decisions and termination go to ``lengths``, ``decisions``, ``terminated``. ``err`` gets
+    ``[1, caller, callee, state]`` if an option calls an option outside its initiation set (the
+    wrapper raises then).
+
+    The same loop runs SMILe's development phases (``smile_sb3.engine.development``):
+
+    - babbling: ``eps = 1`` (uniform over the available actions), ``learn = False``, at most
+      ``decision_cap`` decisions per episode, every decision ``(s, a, s', last transition)``
+      written to ``log`` (``totals[2]`` counts them);
+    - skill acquisition (``subgoal >= 0``, ``SubgoalRewardWrapper`` over ``StartWalk`` over
+      ``VisitCounter``): after each reset a walk of ``U{0..walk_max}`` uniform primitive steps
+      (a walk step that ends the episode or reaches the subgoal resets; ``totals[0]`` counts
+      the walk's steps), the reward of a decision is ``intrinsic * gamma^(k-1)`` on arrival at
+      the subgoal (which terminates the episode; ``totals[1]`` counts those episodes) and 0
+      otherwise, the env's reward is ignored, at most ``decision_cap`` decisions per episode
+      (truncation), and ``visits`` counts the decision states (after each reset and each step
+      that did not end the env's episode, walk steps included).
     """
     n_act = avail.shape[1]
     n_opt = n_act - n_prim
     stack = np.empty(n_opt + 1, dtype=np.int64)
-    cap_buf = 256
-    b_o = np.empty(cap_buf, dtype=np.int64)
-    b_a = np.empty(cap_buf, dtype=np.int64)
-    b_r = np.empty(cap_buf, dtype=np.float64)
-    b_o2 = np.empty(cap_buf, dtype=np.int64)
-    n_start = start_states.shape[0]
+    buf = np.empty((256, 4), dtype=np.int64)  # (o, primitive, o', transition) inside options
+    count = visits.shape[0] > 0
+    n_log = log.shape[0]
+    acquiring = subgoal >= 0
     st = rng[0]
     for ep in range(episodes):
-        # ----- reset
-        k0 = 0
-        if n_start > 1:
-            u, st = _uniform(st)
-            while k0 < n_start - 1 and u >= start_cum[k0]:
-                k0 += 1
-        s = start_states[k0]
+        # ----- reset (and the start walk)
+        s, st = _start(start_states, start_cum, st)
+        since = 0  # primitive steps since the env's reset (its TimeLimit)
         o = obs_of[s]
+        if count:
+            visits[o] += 1
+        if walk_max > 0:
+            u, st = _uniform(st)
+            for _w in range(int(u * (walk_max + 1))):
+                u, st = _uniform(st)
+                t, st = _step(s, int(u * n_prim), n_prim, indptr, nxt, cum, st)
+                s = nxt[t]
+                since += 1
+                totals[0] += 1
+                o = obs_of[s]
+                ended = tterm[t] or (step_cap > 0 and since >= step_cap)
+                if count and not ended:
+                    visits[o] += 1
+                if ended or o == subgoal:
+                    s, st = _start(start_states, start_cum, st)
+                    since = 0
+                    o = obs_of[s]
+                    if count:
+                        visits[o] += 1
         ep_len = 0
         ep_dec = 0
         term = False
+        hit = False
         while True:
             x, st = _uniform(st)
             y, st = _uniform(st)
             a = _choose(q, avail, o, x < eps, tie, n_prim, y)
             o0 = o
+            nb = 0
+            t = 0
+            env_term = False
             trunc = False
             if a < n_prim:
                 t, st = _step(s, a, n_prim, indptr, nxt, cum, st)
                 s = nxt[t]
                 ret = rew[t]
                 disc = gamma
-                ep_len += 1
-                term = terminal[s]
-                trunc = step_cap > 0 and ep_len >= step_cap
+                k = 1
+                since += 1
+                env_term = tterm[t]
+                trunc = step_cap > 0 and since >= step_cap
                 o = obs_of[s]
             else:
                 j = a - n_prim
@@ -226,7 +282,6 @@ def run_episodes(
                 ret = 0.0
                 disc = 1.0
                 k = 0
-                nb = 0
                 while True:
                     cur = stack[depth - 1]
                     b = policy[cur, o]
@@ -244,29 +299,25 @@ def run_episodes(
                         b = policy[cur, o]
                     t, st = _step(s, b, n_prim, indptr, nxt, cum, st)
                     s = nxt[t]
-                    r = rew[t]
-                    ret += disc * r
+                    ret += disc * rew[t]
                     disc *= gamma
                     k += 1
-                    ep_len += 1
-                    term = terminal[s]
-                    trunc = step_cap > 0 and ep_len >= step_cap
+                    since += 1
+                    env_term = tterm[t]
+                    trunc = step_cap > 0 and since >= step_cap
                     o2 = obs_of[s]
-                    if intra:
-                        if nb == b_o.shape[0]:
-                            b_o = _grow_i(b_o)
-                            b_a = _grow_i(b_a)
-                            b_r = _grow_f(b_r)
-                            b_o2 = _grow_i(b_o2)
-                        b_o[nb] = o
-                        b_a[nb] = b
-                        b_r[nb] = r
-                        b_o2[nb] = o2
+                    if intra and learn:
+                        if nb == buf.shape[0]:
+                            buf = _grow_rows(buf)
+                        buf[nb, 0] = o
+                        buf[nb, 1] = b
+                        buf[nb, 2] = o2
+                        buf[nb, 3] = t
                         nb += 1
                     o = o2
                     while depth > 0 and opt_term[stack[depth - 1], o]:
                         depth -= 1
-                    if depth == 0 or term or trunc:
+                    if depth == 0 or env_term or trunc:
                         break
                     if max_opt > 0 and k >= max_opt:
                         break
@@ -277,34 +328,55 @@ def run_episodes(
                             break
                         if q[o, a] < _max_avail(q, avail, o):
                             break
-                if intra:
-                    for i in range(nb):
-                        _intra_update(
-                            q,
-                            avail,
-                            opt_term,
-                            resolved,
-                            n_prim,
-                            b_o[i],
-                            b_a[i],
-                            b_r[i],
-                            b_o2[i],
-                            term and i == nb - 1,
-                            alpha,
-                            gamma,
-                        )
-            # ----- SMDP update (Eq. 3)
-            if term:
-                target = ret
-            else:
-                target = ret + disc * _max_avail(q, avail, o)
-            q[o0, a] += alpha * (target - q[o0, a])
+            ep_len += k
             ep_dec += 1
-            if term or trunc:
+            term = env_term
+            if count and not (env_term or trunc):
+                visits[o] += 1
+            if acquiring:
+                hit = o == subgoal
+                ret = intrinsic * math.pow(gamma, k - 1) if hit else 0.0
+                term = term or hit
+            if n_log > 0 and totals[2] < n_log:
+                i = totals[2]
+                log[i, 0] = o0
+                log[i, 1] = a
+                log[i, 2] = o
+                log[i, 3] = t
+                totals[2] += 1
+            if learn:
+                for i in range(nb):
+                    if acquiring:
+                        r = intrinsic if buf[i, 2] == subgoal else 0.0
+                    else:
+                        r = rew[buf[i, 3]]
+                    _intra_update(
+                        q,
+                        avail,
+                        opt_term,
+                        resolved,
+                        n_prim,
+                        buf[i, 0],
+                        buf[i, 1],
+                        r,
+                        buf[i, 2],
+                        env_term and i == nb - 1,
+                        alpha,
+                        gamma,
+                    )
+                # ----- SMDP update (Eq. 3)
+                if term:
+                    target = ret
+                else:
+                    target = ret + disc * _max_avail(q, avail, o)
+                q[o0, a] += alpha * (target - q[o0, a])
+            if term or trunc or (decision_cap > 0 and ep_dec >= decision_cap):
                 break
         lengths[ep] = ep_len
         decisions[ep] = ep_dec
         terminated[ep] = term
+        if hit:
+            totals[1] += 1
     rng[0] = st
 
 
@@ -346,15 +418,8 @@ def _intra_update(
 
 
 @njit(cache=True)
-def _grow_i(x: np.ndarray) -> np.ndarray:
-    y = np.empty(2 * x.shape[0], dtype=x.dtype)
-    y[: x.shape[0]] = x
-    return y
-
-
-@njit(cache=True)
-def _grow_f(x: np.ndarray) -> np.ndarray:
-    y = np.empty(2 * x.shape[0], dtype=x.dtype)
+def _grow_rows(x: np.ndarray) -> np.ndarray:
+    y = np.empty((2 * x.shape[0], x.shape[1]), dtype=x.dtype)
     y[: x.shape[0]] = x
     return y
 

@@ -19,6 +19,8 @@ from smile_sb3.wrappers.options_wrapper import UnavailableOptionError, check_gam
 __all__ = ["TIE_BREAKS", "CompiledQLearning", "EngineTask", "learn_many", "warm_up"]
 
 TIE_BREAKS = tuple(kernels.TIE_BREAK_CODES)
+_NO_VISITS = np.zeros(0, dtype=np.int64)
+_NO_LOG = np.zeros((0, 4), dtype=np.int64)
 """Greedy tie-break rules: ``"random"``, ``"primitives"``, ``"first"`` (see the engine docs)."""
 
 
@@ -220,7 +222,7 @@ class CompiledQLearning:
             w.next_state,
             w.cum,
             w.reward,
-            w.terminal,
+            w.entry_terminal,
             w.start_states,
             w.start_cum,
             w.observation_ids,
@@ -241,10 +243,18 @@ class CompiledQLearning:
             self.interrupt,
             self.intra_option,
             kernels.TIE_BREAK_CODES[self.tie_break],
+            True,  # learn
+            0,  # no decision cap (the step cap truncates)
+            -1,  # no subgoal: the world's rewards
+            0.0,
+            0,  # no start walk
+            _NO_VISITS,
+            _NO_LOG,
             lengths,
             decisions,
             terminated,
             err,
+            np.zeros(3, dtype=np.int64),
         )
         if err[0] == kernels.ERR_UNAVAILABLE_CALL:
             raise UnavailableOptionError(

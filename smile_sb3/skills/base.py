@@ -24,7 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 import gymnasium as gym
 import numpy as np
@@ -35,6 +35,9 @@ from smile_sb3.options import Option, OptionSet
 from smile_sb3.spaces import StateIndexer
 from smile_sb3.wrappers.options_wrapper import OptionsWrapper
 from smile_sb3.wrappers.subgoal_reward import SubgoalRewardWrapper
+
+if TYPE_CHECKING:  # the engine (numba) is imported where it runs, not with smile_sb3
+    from smile_sb3.engine.development import EngineEnv
 
 __all__ = [
     "AcquiredSkill",
@@ -125,6 +128,9 @@ class SkillTask:
             integer-Box spaces).
         subgoal: the subgoal state id.
         settings: the acquisition settings.
+        engine: where ``env`` describes itself, the compiled engine's view of it
+            (:class:`smile_sb3.engine.EngineEnv`): a learner that can (the tabular one) learns
+            there instead of on the acquisition env; ``None``: the Python path.
 
     Raises:
         TypeError: for an argument of the wrong type (the message names it).
@@ -141,6 +147,7 @@ class SkillTask:
     indexer: StateIndexer
     subgoal: int
     settings: AcquisitionSettings = field(default_factory=AcquisitionSettings)
+    engine: EngineEnv | None = None
 
     def __post_init__(self) -> None:
         for name, value, cls in (
@@ -154,6 +161,14 @@ class SkillTask:
         sub = self.subgoal
         if isinstance(sub, bool) or not isinstance(sub, (int, np.integer)) or sub < 0:
             raise TypeError(f"subgoal must be a state id (an int >= 0), got {sub!r}")
+        if self.engine is not None:
+            from smile_sb3.engine.development import EngineEnv
+
+            if not isinstance(self.engine, EngineEnv):
+                raise TypeError(
+                    f"engine must be a smile_sb3.engine.EngineEnv or None, got "
+                    f"{type(self.engine).__name__}"
+                )
 
     @classmethod
     def for_env(
@@ -190,6 +205,8 @@ class AcquiredSkill:
     steps: dict[str, int] = field(default_factory=dict)
     """``primitive`` (walks included), ``decisions``, ``episodes``, ``reached`` (episodes that
     reached the subgoal; learners that do not count it leave it out)."""
+    engine: str = "python"
+    """Where the skill was learned: ``"python"`` (the acquisition env) or ``"compiled"``."""
 
 
 @runtime_checkable
@@ -199,7 +216,9 @@ class SkillLearner(Protocol):
     Implementations: :class:`~smile_sb3.skills.TabularSkillLearner` (the default) and
     :class:`~smile_sb3.skills.DQNSkillLearner`. A learner that can build
     ``option_termination="learned"`` options says so with a class attribute
-    ``option_terminations = ("subgoal", "learned")`` (default: ``("subgoal",)``).
+    ``option_terminations = ("subgoal", "learned")`` (default: ``("subgoal",)``); one that
+    learns on the compiled engine when ``task.engine`` is set, with ``engine_acquisition =
+    True`` (default ``False``: SMILe then gives it the Python acquisition env).
 
     Example:
         >>> from smile_sb3.skills import TabularSkillLearner
