@@ -26,6 +26,7 @@ from smile_sb3._cli_common import (  # CLIError, make_env, ...: also importable 
     make_env,
 )
 from smile_sb3.discovery import SUBGOAL_RULES
+from smile_sb3.smile import ENGINES
 
 __all__ = ["build_parser", "main"]
 
@@ -115,6 +116,15 @@ def _add_develop(sub: Any) -> None:
     p.add_argument(
         "--dqn-timesteps", type=_positive_int, default=20_000, help="decisions per skill (dqn)"
     )
+    p.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default=None,
+        help="where babbling and acquisition run: auto (default: the compiled engine where the "
+        "env describes itself, e.g. Four-Room, Playworld, FrozenLake / Taxi / CliffWalking "
+        "through their P; else the Python path), compiled (an error where it cannot) or python "
+        "(the reference); with --resume, the checkpoint's unless given",
+    )
     p.set_defaults(func=_run_develop)
 
 
@@ -149,6 +159,7 @@ def _run_develop(args: argparse.Namespace) -> int:
             "local_interest": args.local_interest,
             "subgoal_rule": args.subgoal_rule,
             "option_termination": args.option_termination,
+            "engine": args.engine,
         }.items()
         if v is not None
     }
@@ -177,6 +188,16 @@ def _run_develop(args: argparse.Namespace) -> int:
         )
         callbacks.append(TensorBoardDevelopmentCallback(run))
         print(f"TensorBoard run: {run}")
+    if agent.engine != "python":
+        eng = agent.engine_env()
+        if eng is None:
+            print(f"engine: python (the compiled engine cannot run this env: {agent.engine_reason})")
+        else:
+            cap = "no step cap" if eng.step_cap is None else f"step cap {eng.step_cap}"
+            print(
+                f"engine: compiled ({eng.world.source} world of {eng.layer}: "
+                f"{eng.world.n_states} states, {cap})"
+            )
     try:
         options = agent.develop(args.skills, callback=callbacks, progress_bar=not args.no_progress)
     except KeyboardInterrupt:

@@ -177,6 +177,12 @@ class IterationRecord:
         return cls(**d)
 
 
+def _babbling_rng(seed: int) -> np.random.Generator:
+    """The generator of the Python path's babbling choices (one ``integers(n)`` per decision;
+    a seam for the tests that align it with the engine's stream)."""
+    return np.random.default_rng(seed)
+
+
 class SMILe:
     """SMILe: Self-Motivated Incremental Learning (Bonarini, Lazaric & Restelli, SAB 2006).
 
@@ -568,7 +574,7 @@ class SMILe:
             max_option_steps=self.max_option_steps,
             indexer=self.indexer,  # one table for every phase (a growing Box table)
         )
-        rng = np.random.default_rng(seed)
+        rng = _babbling_rng(seed)
         model = TransitionModel(None if self.indexer.growing else self._n_states())
         masks = wrapper.mask_table(copy=False)
         avail = None if masks is None else PerState(lambda s: np.flatnonzero(masks[s]).tolist())

@@ -168,6 +168,13 @@ class Babbling:
     events: dict[str, int]
     """Counts of the world's event names on the last primitive step of each decision (only
     those seen, sorted by name)."""
+    log: np.ndarray
+    """Every decision in order, ``(decisions, 4)``: state id, action, next state id, and the
+    world transition of its last primitive step."""
+    episode_decisions: np.ndarray
+    """Decisions of each episode."""
+    episode_lengths: np.ndarray
+    """Primitive steps of each episode."""
 
 
 @dataclass
@@ -316,6 +323,9 @@ def babble(
         decisions=int(decisions.sum()),
         episodes=int(episodes),
         events=dict(sorted(events.items())),
+        log=log,
+        episode_decisions=decisions,
+        episode_lengths=lengths,
     )
 
 

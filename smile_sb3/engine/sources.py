@@ -38,6 +38,8 @@ __all__ = [
     "toy_text_entries",
 ]
 
+_HOOK_DOUBT = " (or its get_state() / set_state() miss part of its state)"
+
 PROBE_STEPS = 10_000
 """Longest walk :func:`enumerate_env` takes from a reset to find the env's own time limit."""
 
@@ -60,9 +62,12 @@ class StateHook(Protocol):
     ``get_state()`` returns the env's whole state now, as a hashable value (a tuple of ints is
     best) that identifies it: two calls give equal values exactly when the env would behave
     identically from there. Leave out time counters (step counts): time limits are not part of
-    the world (the engine applies the env's ``TimeLimit``). ``set_state(state)`` puts the env
-    back into a state that ``get_state()`` returned, so that the next ``step`` behaves as it
-    did from there. With the pair, the world's states are the values of ``get_state()`` (so a
+    the world (the engine applies the env's ``TimeLimit``, and measures the env's own limit).
+    ``set_state(state)`` puts the env back into a state that ``get_state()`` returned, so that
+    the next ``step`` behaves as it did from there; let it also put the time counters back where
+    a reset leaves them (MiniGrid's ``step_count = 0``), so that a reward that decays with time
+    (MiniGrid's ``1 - 0.9 t / max_steps``) is recorded as on a first step, the same from every
+    state. With the pair, the world's states are the values of ``get_state()`` (so a
     state may hide something from the observation, as the Playworld's door does in the dark);
     without it, they are the observations, which must then be the whole state.
 
@@ -349,8 +354,9 @@ def enumerate_env(
                     first = (obs, snap)
                 elif (key, res) != outcome:
                     raise TabulationError(
-                        f"the env is stochastic: from state {i} ({what} {_show(obs_ids[i], ix)}) "
-                        f"action {a} gave {_show_outcome(outcome, ix, hook)} and "
+                        f"the env is stochastic{'' if hook is None else _HOOK_DOUBT}: from state "
+                        f"{i} (observation {_show(obs_ids[i], ix)}) action {a} gave "
+                        f"{_show_outcome(outcome, ix, hook)} and "
                         f"{_show_outcome((key, res), ix, hook)}; tabulate needs a deterministic env "
                         "(describe a stochastic one exactly: transition_matrix() + "
                         "tabular_description(), or a toy-text P), or use the Python path"
