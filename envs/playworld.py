@@ -268,6 +268,7 @@ class PlayworldEnv(gym.Env[np.ndarray, np.int64]):
             )
         self.render_mode = render_mode
         self._task = task
+        self._outcomes: list[tuple[int, int, float, tuple[str, ...]]] | None = None
 
         self.action_space = spaces.Discrete(3)
         self._obs_nvec = np.array([self._n_cols, height, 4, 2, 3, self._full + 1], dtype=np.int64)
@@ -615,9 +616,15 @@ class PlayworldEnv(gym.Env[np.ndarray, np.int64]):
             for name, (r, c) in found.items()
         }
 
-    def _transitions(self) -> Any:
+    def _transitions(self) -> list[tuple[int, int, float, tuple[str, ...]]]:
         """Every outcome ``(row s * 3 + a, next state, probability, events)`` of every true
-        state and action, in the order :meth:`transition_matrix` sums them."""
+        state and action, in the order :meth:`transition_matrix` sums them (made once: the
+        dynamics do not change with the task)."""
+        if self._outcomes is None:
+            self._outcomes = list(self._each_transition())
+        return self._outcomes
+
+    def _each_transition(self) -> Any:
         nvec = tuple(int(v) for v in self._true_nvec)
         for sid, idx in enumerate(np.ndindex(*nvec)):
             s: _State = idx

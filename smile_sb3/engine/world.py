@@ -264,13 +264,7 @@ class TabularWorld:
             )
         self.observation_ids = obs
         self.n_observations = n_obs
-        # sampling tables: per-row cumulative probabilities (the last entry of a row is 1)
-        cum = np.empty_like(self.prob)
-        for r in range(n * n_act):
-            lo, hi = self.indptr[r], self.indptr[r + 1]
-            cum[lo:hi] = np.cumsum(self.prob[lo:hi])
-            cum[hi - 1] = 1.0
-        self.cum = cum
+        self.cum = _row_cumsums(self.prob, self.indptr)
         self.start_states = np.flatnonzero(self.start > 0).astype(np.int64)
         sc = np.cumsum(self.start[self.start_states])
         sc[-1] = 1.0
@@ -568,6 +562,22 @@ def _as_csr(P: Any) -> tuple[sp.csr_array, int, int]:
             f"{bad.size - 1} more rows)"
         )
     return m, n, n_act
+
+
+def _row_cumsums(prob: np.ndarray, indptr: np.ndarray) -> np.ndarray:
+    """The sampling table: per row, the cumulative probabilities, the last entry set to 1.
+
+    The sums run left to right within each row, one position at a time over all rows at once,
+    so every value is the one ``np.cumsum`` of the row gives.
+    """
+    lo = indptr[:-1]
+    length = np.diff(indptr)
+    cum = prob.copy()
+    for j in range(1, int(length.max(initial=0))):
+        rows = np.flatnonzero(length > j)
+        cum[lo[rows] + j] = cum[lo[rows] + j - 1] + prob[lo[rows] + j]
+    cum[indptr[1:][length > 0] - 1] = 1.0
+    return cum
 
 
 def _rows_of(indptr: np.ndarray) -> np.ndarray:
