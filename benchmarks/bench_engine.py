@@ -25,10 +25,28 @@ Prints figures; not a test. Four parts (``--parts``, default all):
    1,000 episodes each) runs on both engines; wall and CPU seconds per engine, and the
    stage-two totals of both.
 
-Other processes on the machine slow the wall-clock figures down, not the per-core ones.
+5. ``development``: SMILe's development (babbling, motivating, acquisition; 4 skills, SMILe's
+   defaults) on ``smile_sb3/FourRoom-v0``: primitive steps (babbling + acquisition, from the
+   records) per CPU second on the compiled engine (``engine="compiled"``, ``--dev-seeds``
+   development seeds) and on the Python path (``--dev-py-seeds``), measured side by side in
+   this run (interleaved repeats, best of each; the whole ``develop`` call, the motivating
+   phase and the Python glue included), and the seconds per phase.
+6. ``toytext``: ``smile-sb3 develop --env ID --no-progress`` (4 skills, seed 0) on
+   FrozenLake8x8-v1, Taxi-v4 and CliffWalking-v1, as a user runs it (a new process: the
+   interpreter, the imports, the world from ``env.unwrapped.P``, development, the files and,
+   for grids, the interest map), wall time with ``--engine auto`` (the compiled engine) and
+   ``--engine python``; and the ``develop`` call alone, in this process.
+7. ``minigrid``: MiniGrid-FourRooms (fixed layout, no goal, observation ``(x, y, direction)``,
+   actions left / right / forward, through the test suite's tiny wrapper ``HookedNav`` with
+   the ``get_state`` / ``set_state`` hook; issue 20's adapter replaces it): the world
+   enumerated by ``tabulate`` and 4 skills developed on the engine, wall time of the whole
+   ``SMILe(env).develop(4)``; ``--minigrid-python`` also times the Python path (minutes).
 
-Run: ``python benchmarks/bench_engine.py [--parts speed,compile,table1,playworld]
-[--out DIR] [--table1-args "--density-runs 5"] [--json FILE]``
+Other processes on the machine slow the wall-clock figures down, not the per-core ones.
+``--md FILE`` writes the development parts' figures as a markdown table (from the JSON).
+
+Run: ``python benchmarks/bench_engine.py [--parts speed,compile,table1,playworld,development,
+toytext,minigrid] [--out DIR] [--table1-args "--density-runs 5"] [--json FILE] [--md FILE]``
 """
 
 from __future__ import annotations
@@ -293,9 +311,176 @@ def part_playworld(args: argparse.Namespace) -> dict[str, Any]:
     return summary
 
 
+# --- 5. development ------------------------------------------------------------------------------
+def _develop(engine: str, seeds: range, env_id: str = "smile_sb3/FourRoom-v0") -> dict[str, Any]:
+    import gymnasium as gym
+
+    from smile_sb3 import SMILe
+
+    steps = 0
+    phases: dict[str, float] = {}
+    c0, w0 = time.process_time(), time.perf_counter()
+    for seed in seeds:
+        agent = SMILe(gym.make(env_id), seed=seed, engine=engine)
+        agent.develop(4)
+        for r in agent.records:
+            steps += r.steps.get("babbling_primitive", 0) + r.steps.get("acquisition_primitive", 0)
+            for k, v in r.seconds.items():
+                phases[k] = phases.get(k, 0.0) + v
+    cpu, wall = time.process_time() - c0, time.perf_counter() - w0
+    return {"steps": steps, "cpu_s": cpu, "wall_s": wall, "phase_s": phases, "runs": len(seeds)}
+
+
+def part_development(args: argparse.Namespace) -> dict[str, Any]:
+    from smile_sb3.engine import warm_up
+
+    warm_up()
+    _develop("compiled", range(1))  # the world and the first calls, outside the timing
+    best: dict[str, dict[str, Any]] = {}
+    for rep in range(args.repeats):
+        for engine, n in (("python", args.dev_py_seeds), ("compiled", args.dev_seeds)):
+            r = _develop(engine, range(100 * rep, 100 * rep + n))
+            r["steps_per_cpu_s"] = r["steps"] / r["cpu_s"]
+            r["steps_per_wall_s"] = r["steps"] / r["wall_s"]
+            if engine not in best or r["steps_per_cpu_s"] > best[engine]["steps_per_cpu_s"]:
+                best[engine] = r
+    ratio = best["compiled"]["steps_per_cpu_s"] / best["python"]["steps_per_cpu_s"]
+    for engine in ("python", "compiled"):
+        b = best[engine]
+        ph = ", ".join(f"{k} {v / b['runs']:.3f} s" for k, v in sorted(b["phase_s"].items()))
+        print(
+            f"  {engine:8s} {b['steps_per_cpu_s']:12,.0f} primitive steps per CPU second "
+            f"({b['steps_per_wall_s']:,.0f}/s wall; {b['runs']} developments of 4 skills, "
+            f"{b['steps'] / b['runs']:,.0f} steps each; per development: {ph})",
+            flush=True,
+        )
+    print(f"  ratio {ratio:.1f}x (goal: compiled >= 5e6 steps/s per core)")
+    return {"python": best["python"], "compiled": best["compiled"], "ratio": ratio}
+
+
+# --- 6. toy-text envs through the CLI -----------------------------------------------------------
+TOY_ENVS = ("FrozenLake8x8-v1", "Taxi-v4", "CliffWalking-v1")
+
+
+def part_toytext(args: argparse.Namespace) -> dict[str, Any]:
+    import gymnasium as gym
+
+    from smile_sb3 import SMILe
+    from smile_sb3.engine import warm_up
+
+    warm_up()
+    out: dict[str, Any] = {}
+    for env_id in TOY_ENVS:
+        row: dict[str, Any] = {}
+        for engine in ("auto", "python"):
+            walls = []
+            for _ in range(args.repeats):
+                with tempfile.TemporaryDirectory() as tmp:
+                    cmd = [
+                        sys.executable,
+                        "-m",
+                        "smile_sb3.cli",
+                        "develop",
+                        "--env",
+                        env_id,
+                        "--out",
+                        str(Path(tmp) / "run"),
+                        "--no-progress",
+                        "--engine",
+                        engine,
+                    ]
+                    w0 = time.perf_counter()
+                    r = subprocess.run(cmd, capture_output=True, text=True, check=True)
+                    walls.append(time.perf_counter() - w0)
+            c0, w0 = time.process_time(), time.perf_counter()
+            agent = SMILe(gym.make(env_id), seed=0, engine=engine)
+            agent.develop(4)
+            row[engine] = {
+                "cli_wall_s": min(walls),
+                "develop_wall_s": time.perf_counter() - w0,
+                "develop_cpu_s": time.process_time() - c0,
+                "engines": sorted({e for rec in agent.records for e in rec.engines.values()}),
+                "subgoals": agent.options.subgoals,
+                "first_line": r.stdout.splitlines()[0] if r.stdout else "",
+            }
+        out[env_id] = row
+        print(
+            f"  {env_id:18s} smile-sb3 develop: {row['auto']['cli_wall_s']:5.2f} s wall "
+            f"(--engine python {row['python']['cli_wall_s']:6.2f} s); the develop call alone "
+            f"{row['auto']['develop_wall_s']:.3f} s (python {row['python']['develop_wall_s']:.2f} "
+            f"s); {row['auto']['first_line']}",
+            flush=True,
+        )
+    return out
+
+
+# --- 7. MiniGrid FourRooms ------------------------------------------------------------------------
+def part_minigrid(args: argparse.Namespace) -> dict[str, Any]:
+    sys.path.insert(0, str(ROOT / "tests"))
+    from test_world_sources import HookedNav  # the tiny wrapper the tests check
+
+    from smile_sb3 import SMILe
+    from smile_sb3.engine import tabulate, warm_up
+
+    warm_up()
+    out: dict[str, Any] = {}
+    c0, w0 = time.process_time(), time.perf_counter()
+    world = tabulate(HookedNav())
+    out["tabulate_wall_s"] = time.perf_counter() - w0
+    out["states"] = world.n_states
+    out["step_cap"] = world.step_cap
+    engines = ["compiled"] + (["python"] if args.minigrid_python else [])
+    for engine in engines:
+        c0, w0 = time.process_time(), time.perf_counter()
+        agent = SMILe(HookedNav(), seed=0, engine=engine)
+        agent.develop(4)
+        out[engine] = {
+            "wall_s": time.perf_counter() - w0,
+            "cpu_s": time.process_time() - c0,
+            "subgoals": agent.options.subgoals,
+            "steps": sum(
+                r.steps.get("babbling_primitive", 0) + r.steps.get("acquisition_primitive", 0)
+                for r in agent.records
+            ),
+        }
+        print(
+            f"  MiniGrid FourRooms, {engine}: SMILe(env).develop(4) {out[engine]['wall_s']:.2f} s "
+            f"wall ({out[engine]['cpu_s']:.2f} s CPU; world of {world.n_states} states "
+            f"enumerated in {out['tabulate_wall_s']:.2f} s of it; {out[engine]['steps']:,} "
+            "primitive steps)",
+            flush=True,
+        )
+    return out
+
+
+def development_table(figures: dict[str, Any]) -> str:
+    """The development parts' figures as a markdown table."""
+    lines = ["| measure | compiled engine | Python path | goal |", "|---|---|---|---|"]
+    d = figures.get("development")
+    if d:
+        lines.append(
+            f"| Four-Room development, primitive steps per CPU second | "
+            f"{d['compiled']['steps_per_cpu_s']:,.0f} | {d['python']['steps_per_cpu_s']:,.0f} "
+            f"({d['ratio']:.0f}x) | >= 5,000,000 |"
+        )
+    for env_id, row in (figures.get("toytext") or {}).items():
+        lines.append(
+            f"| `smile-sb3 develop --env {env_id}` (4 skills), wall s | "
+            f"{row['auto']['cli_wall_s']:.2f} | {row['python']['cli_wall_s']:.2f} | <= 2 |"
+        )
+    m = figures.get("minigrid")
+    if m:
+        py = f"{m['python']['wall_s']:.1f}" if "python" in m else "not run"
+        lines.append(
+            f"| MiniGrid FourRooms (test wrapper with the hook), tabulate + develop 4 skills, "
+            f"wall s | {m['compiled']['wall_s']:.2f} | {py} | <= 10 |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    p.add_argument("--parts", default="speed,compile,table1,playworld")
+    p.add_argument("--parts", default="speed,compile,table1,playworld,development,toytext,minigrid")
     p.add_argument("--out", default=None, help="folder for the Table 1 run (default: a temp)")
     p.add_argument("--options", default=None, help="4 SMILe options (default: develop them)")
     p.add_argument("--goals", type=int, default=6, help="goals of the speed runs")
@@ -310,7 +495,13 @@ def main() -> None:
         default=None,
         help="run the Python stage two on the first N seeds only (default: all)",
     )
+    p.add_argument("--dev-seeds", type=int, default=20, help="developments, engine (part 5)")
+    p.add_argument("--dev-py-seeds", type=int, default=2, help="developments, Python (part 5)")
+    p.add_argument(
+        "--minigrid-python", action="store_true", help="also time MiniGrid on the Python path"
+    )
     p.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    p.add_argument("--md", default=None, help="write the development parts' table here")
     args = p.parse_args()
     if args.out is None:
         args.out = tempfile.mkdtemp(prefix="bench_engine_")
@@ -321,12 +512,17 @@ def main() -> None:
         ("compile", part_compile),
         ("table1", part_table1),
         ("playworld", part_playworld),
+        ("development", part_development),
+        ("toytext", part_toytext),
+        ("minigrid", part_minigrid),
     ):
         if name in parts:
             print(f"== {name}", flush=True)
             figures[name] = fn(args)
     if args.json:
         Path(args.json).write_text(json.dumps(figures, indent=1, default=float) + "\n")
+    if args.md:
+        Path(args.md).write_text(development_table(figures))
 
 
 if __name__ == "__main__":

@@ -644,9 +644,12 @@ class PlayworldEnv(gym.Env[np.ndarray, np.int64]):
                         continue
                     if self._decay > 0.0 and s2[5] > 0 and not charged:
                         low = (*s2[:5], s2[5] - 1)
-                        yield sid * 3 + a, int(np.ravel_multi_index(low, nvec)), (
-                            prob * self._decay
-                        ), evs
+                        yield (
+                            sid * 3 + a,
+                            int(np.ravel_multi_index(low, nvec)),
+                            (prob * self._decay),
+                            evs,
+                        )
                         prob *= 1.0 - self._decay
                     yield sid * 3 + a, int(np.ravel_multi_index(s2, nvec)), prob, evs
 

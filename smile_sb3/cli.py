@@ -191,7 +191,9 @@ def _run_develop(args: argparse.Namespace) -> int:
     if agent.engine != "python":
         eng = agent.engine_env()
         if eng is None:
-            print(f"engine: python (the compiled engine cannot run this env: {agent.engine_reason})")
+            print(
+                f"engine: python (the compiled engine cannot run this env: {agent.engine_reason})"
+            )
         else:
             cap = "no step cap" if eng.step_cap is None else f"step cap {eng.step_cap}"
             print(

@@ -86,9 +86,7 @@ class TransitionModel:
         pair, pair_counts = np.unique(triples[:, 0] * n_s + triples[:, 2], return_inverse=True)
         totals = np.bincount(pair_counts.ravel(), weights=counts, minlength=pair.size)
         si, sj = np.divmod(pair, n_s)
-        model.counts = dict(
-            zip(zip(si.tolist(), sj.tolist()), totals.astype(np.int64).tolist())
-        )
+        model.counts = dict(zip(zip(si.tolist(), sj.tolist()), totals.astype(np.int64).tolist()))
         model.n_updates = int(s.size)
         model._max_id = top
         return model

@@ -418,7 +418,8 @@ class SMILe:
         self.world = world
         self.engine_reason: str | None = None
         """Why ``engine="auto"`` runs a phase on the Python path (``None``: it has not)."""
-        self._engine_env: EngineEnv | None | bool = None  # False: the env cannot be compiled
+        self._engine_env: EngineEnv | None = None
+        self._engine_checked = False
         if engine == "compiled":
             self.engine_env()  # a clear error now, not in the first phase
 
@@ -493,7 +494,7 @@ class SMILe:
         """
         if self.engine == "python":
             return None
-        if self._engine_env is None:
+        if not self._engine_checked:
             from smile_sb3.engine import EngineEnv, WorldDescriptionError
 
             try:
@@ -501,9 +502,9 @@ class SMILe:
             except (WorldDescriptionError, ValueError) as exc:
                 if self.engine == "compiled":
                     raise
-                self._engine_env = False
                 self.engine_reason = str(exc)
-        return self._engine_env or None
+            self._engine_checked = True
+        return self._engine_env
 
     def _engine_options(self, phase: str) -> tuple[EngineEnv, OptionArrays] | None:
         """The engine and ``O^k`` as arrays for ``phase``, or ``None`` for the Python path."""
@@ -514,7 +515,9 @@ class SMILe:
 
         try:
             arrays = OptionArrays(
-                self.options, eng.world.n_observations, eng.world.n_actions,
+                self.options,
+                eng.world.n_observations,
+                eng.world.n_actions,
                 self.indexer.observation,
             )
         except (TypeError, ValueError) as exc:
@@ -544,7 +547,10 @@ class SMILe:
                 gamma=self.gamma,
             )
             model, prims, decisions, events = (
-                res.model, res.primitive_steps, res.decisions, res.events,
+                res.model,
+                res.primitive_steps,
+                res.decisions,
+                res.events,
             )
         else:
             model, prims, decisions, events = self._babble_python(seed)

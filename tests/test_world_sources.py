@@ -116,7 +116,9 @@ def test_a_toy_text_world_holds_p_exactly(env_id: str, kw: dict[str, Any]) -> No
 
 
 @pytest.mark.parametrize(("env_id", "kw"), TOY)
-def test_a_deterministic_toy_text_world_is_what_the_env_does(env_id: str, kw: dict[str, Any]) -> None:
+def test_a_deterministic_toy_text_world_is_what_the_env_does(
+    env_id: str, kw: dict[str, Any]
+) -> None:
     env = gym.make(env_id, **kw)
     world = TabularWorld.from_env(env)
     assert all(len(world.transitions(s, a)) == 1 for s in range(world.n_states)
@@ -213,7 +215,7 @@ def test_a_user_env_with_p_is_read_and_a_malformed_one_gets_a_clear_error() -> N
     assert world.terminal.tolist() == [False, False, True]
     with pytest.raises(ValueError, match="initial_state_distrib"):
         TabularWorld.from_env(ToyUser(with_start=False))
-    with pytest.raises(ValueError, match=r"P\[1\]\[0\] holds .*\(prob, next_state, reward, terminated\)"):
+    with pytest.raises(ValueError, match=r"P\[1\]\[0\] holds .*\(prob, next_state, reward, term"):
         TabularWorld.from_env(ToyUser(bad=True))
 
 

@@ -45,11 +45,11 @@ import numpy as np
 
 from smile_sb3._validation import check_int
 from smile_sb3.engine import kernels
+from smile_sb3.engine.learner import run_kernel
 from smile_sb3.engine.options import OptionArrays
 from smile_sb3.engine.world import TabularWorld, WorldDescriptionError, describe
 from smile_sb3.model import TransitionModel
 from smile_sb3.spaces import StateIndexer
-from smile_sb3.wrappers.options_wrapper import UnavailableOptionError
 
 __all__ = [
     "SAFE_WRAPPERS",
@@ -189,86 +189,17 @@ class Acquisition:
     """``primitive`` (walks included), ``decisions``, ``episodes``, ``reached``."""
 
 
-def _run(
-    eng: EngineEnv,
-    arrays: OptionArrays,
-    *,
-    q: np.ndarray,
-    seed: int,
-    episodes: int,
-    eps: float,
-    alpha: float,
-    gamma: float,
-    max_option_steps: int | None,
-    interrupt_at: np.ndarray,
-    interrupt: bool,
-    intra: bool,
-    tie: str,
-    learn: bool,
-    decision_cap: int,
-    subgoal: int,
-    intrinsic: float,
-    walk_max: int,
-    visits: np.ndarray,
-    log: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One call of the kernel; returns ``(lengths, decisions, totals)``."""
+def _check_fit(eng: EngineEnv, arrays: OptionArrays) -> None:
     w = eng.world
     if arrays.n_primitive != w.n_actions or arrays.n_states != w.n_observations:
         raise ValueError(
             f"options for {arrays.n_primitive} primitives over {arrays.n_states} states do not "
             f"fit a world with {w.n_actions} actions and {w.n_observations} observation ids"
         )
-    lengths = np.zeros(episodes, dtype=np.int64)
-    decisions = np.zeros(episodes, dtype=np.int64)
-    terminated = np.zeros(episodes, dtype=bool)
-    err = np.zeros(4, dtype=np.int64)
-    totals = np.zeros(3, dtype=np.int64)
-    kernels.run_episodes(
-        w.indptr,
-        w.next_state,
-        w.cum,
-        w.reward,
-        w.entry_terminal,
-        w.start_states,
-        w.start_cum,
-        w.observation_ids,
-        arrays.availability,
-        arrays.policy,
-        arrays.termination,
-        arrays.resolved,
-        interrupt_at,
-        w.n_actions,
-        q,
-        kernels.seed_state(seed),
-        episodes,
-        alpha,
-        eps,
-        gamma,
-        check_int(max_option_steps, "max_option_steps", 1, allow_none=True) or 0,
-        eng.step_cap or 0,
-        interrupt,
-        intra,
-        kernels.TIE_BREAK_CODES[tie],
-        learn,
-        decision_cap,
-        subgoal,
-        intrinsic,
-        walk_max,
-        visits,
-        log,
-        lengths,
-        decisions,
-        terminated,
-        err,
-        totals,
-    )
-    if err[0] == kernels.ERR_UNAVAILABLE_CALL:
-        raise UnavailableOptionError(
-            f"option {err[1]} called option {err[2]} in state {err[3]}, outside its "
-            "initiation set: the option's policy does not respect the masks"
-        )
-    return lengths, decisions, totals
+
+
+def _cap(max_option_steps: int | None) -> int:
+    return check_int(max_option_steps, "max_option_steps", 1, allow_none=True) or 0
 
 
 def babble(
@@ -286,29 +217,26 @@ def babble(
 
     ``gamma`` only discounts rewards inside options (which babbling does not read).
     """
-    n = int(episodes) * int(episode_steps)
-    log = np.zeros((n, 4), dtype=np.int64)
+    _check_fit(eng, options)
     w = eng.world
-    lengths, decisions, totals = _run(
-        eng,
+    log = np.zeros((int(episodes) * int(episode_steps), 4), dtype=np.int64)
+    lengths, decisions, _, totals = run_kernel(
+        w,
         options,
-        q=np.zeros((w.n_observations, options.n_actions)),
-        seed=seed,
-        episodes=int(episodes),
-        eps=1.0,
+        np.zeros((w.n_observations, options.n_actions)),
+        kernels.seed_state(seed),
+        int(episodes),
         alpha=1.0,
+        eps=1.0,  # every decision uniform over the available actions
         gamma=gamma,
-        max_option_steps=max_option_steps,
+        max_opt=_cap(max_option_steps),
+        step_cap=eng.step_cap or 0,
         interrupt_at=np.zeros(w.n_observations, dtype=bool),
         interrupt=False,
         intra=False,
         tie="first",
         learn=False,
         decision_cap=int(episode_steps),
-        subgoal=-1,
-        intrinsic=0.0,
-        walk_max=0,
-        visits=np.zeros(0, dtype=np.int64),
         log=log,
     )
     log = log[: int(totals[2])]
@@ -350,34 +278,34 @@ def acquire_q(
     """One skill acquisition: ``episodes`` episodes of SMDP Q-learning over ``options`` toward
     ``subgoal`` (an observation id), as :class:`~smile_sb3.skills.TabularSkillLearner` learns
     on :func:`~smile_sb3.skills.make_acquisition_env` (see the module docs)."""
+    _check_fit(eng, options)
     w = eng.world
     n = w.n_observations
     interrupt_at = np.zeros(n, dtype=bool)
     if 0 <= subgoal < n:
-        interrupt_at[subgoal] = True
+        interrupt_at[subgoal] = True  # SubgoalRewardWrapper.set_subgoal does so
     q = np.zeros((n, options.n_actions))
     visits = np.zeros(max(n, int(subgoal) + 1), dtype=np.int64)
-    lengths, decisions, totals = _run(
-        eng,
+    lengths, decisions, _, totals = run_kernel(
+        w,
         options,
-        q=q,
-        seed=seed,
-        episodes=int(episodes),
-        eps=float(exploration_rate),
+        q,
+        kernels.seed_state(seed),
+        int(episodes),
         alpha=float(learning_rate),
+        eps=float(exploration_rate),
         gamma=float(gamma),
-        max_option_steps=max_option_steps,
+        max_opt=_cap(max_option_steps),
+        step_cap=eng.step_cap or 0,
         interrupt_at=interrupt_at,
         interrupt=bool(interrupt),
         intra=bool(intra_option),
         tie=tie_break,
-        learn=True,
         decision_cap=int(episode_steps),
         subgoal=int(subgoal),
         intrinsic=float(intrinsic_reward),
         walk_max=int(start_walk),
         visits=visits,
-        log=np.zeros((0, 4), dtype=np.int64),
     )
     return Acquisition(
         q_table=q,

@@ -16,7 +16,7 @@ from smile_sb3.options import OptionSet
 from smile_sb3.tabular import DEFAULT_MECHANISMS
 from smile_sb3.wrappers.options_wrapper import UnavailableOptionError, check_gamma
 
-__all__ = ["TIE_BREAKS", "CompiledQLearning", "EngineTask", "learn_many", "warm_up"]
+__all__ = ["TIE_BREAKS", "CompiledQLearning", "EngineTask", "learn_many", "run_kernel", "warm_up"]
 
 TIE_BREAKS = tuple(kernels.TIE_BREAK_CODES)
 _NO_VISITS = np.zeros(0, dtype=np.int64)
@@ -211,61 +211,114 @@ class CompiledQLearning:
                 set (as ``OptionsWrapper`` raises).
         """
         n = cast(int, check_int(episodes, "episodes", 1))  # never None without allow_none
-        w = self.world
-        oa = self.options
-        lengths = np.zeros(n, dtype=np.int64)
-        decisions = np.zeros(n, dtype=np.int64)
-        terminated = np.zeros(n, dtype=bool)
-        err = np.zeros(4, dtype=np.int64)
-        kernels.run_episodes(
-            w.indptr,
-            w.next_state,
-            w.cum,
-            w.reward,
-            w.entry_terminal,
-            w.start_states,
-            w.start_cum,
-            w.observation_ids,
-            oa.availability,
-            oa.policy,
-            oa.termination,
-            oa.resolved,
-            self._interrupt_at,
-            w.n_actions,
+        lengths, decisions, terminated, _ = run_kernel(
+            self.world,
+            self.options,
             self._q,
             self._rng,
             n,
-            self.learning_rate,
-            self.exploration_rate,
-            self.gamma,
-            self._max_opt,
-            self._step_cap,
-            self.interrupt,
-            self.intra_option,
-            kernels.TIE_BREAK_CODES[self.tie_break],
-            True,  # learn
-            0,  # no decision cap (the step cap truncates)
-            -1,  # no subgoal: the world's rewards
-            0.0,
-            0,  # no start walk
-            _NO_VISITS,
-            _NO_LOG,
-            lengths,
-            decisions,
-            terminated,
-            err,
-            np.zeros(3, dtype=np.int64),
+            alpha=self.learning_rate,
+            eps=self.exploration_rate,
+            gamma=self.gamma,
+            max_opt=self._max_opt,
+            step_cap=self._step_cap,
+            interrupt_at=self._interrupt_at,
+            interrupt=self.interrupt,
+            intra=self.intra_option,
+            tie=self.tie_break,
         )
-        if err[0] == kernels.ERR_UNAVAILABLE_CALL:
-            raise UnavailableOptionError(
-                f"option {err[1]} called option {err[2]} in state {err[3]}, outside its "
-                "initiation set: the option's policy does not respect the masks"
-            )
         self._lengths.append(lengths)
         self._decisions.append(decisions)
         self._terminated.append(terminated)
         self.num_episodes += n
         return self
+
+
+def run_kernel(
+    world: TabularWorld,
+    arrays: OptionArrays,
+    q: np.ndarray,
+    rng: np.ndarray,
+    episodes: int,
+    *,
+    alpha: float,
+    eps: float,
+    gamma: float,
+    max_opt: int,
+    step_cap: int,
+    interrupt_at: np.ndarray,
+    interrupt: bool,
+    intra: bool,
+    tie: str,
+    learn: bool = True,
+    decision_cap: int = 0,
+    subgoal: int = -1,
+    intrinsic: float = 0.0,
+    walk_max: int = 0,
+    visits: np.ndarray = _NO_VISITS,
+    log: np.ndarray = _NO_LOG,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """One call of :func:`smile_sb3.engine.kernels.run_episodes` (``q`` and ``rng`` updated in
+    place; ``max_opt`` and ``step_cap`` 0 for none; the development arguments as the kernel
+    documents them, their defaults a task's).
+
+    Returns:
+        per episode the primitive steps, the decisions, whether it terminated; and the kernel's
+        totals (walk steps, episodes that reached the subgoal, decisions logged).
+
+    Raises:
+        UnavailableOptionError: an option called another option outside its initiation set.
+    """
+    lengths = np.zeros(episodes, dtype=np.int64)
+    decisions = np.zeros(episodes, dtype=np.int64)
+    terminated = np.zeros(episodes, dtype=bool)
+    err = np.zeros(4, dtype=np.int64)
+    totals = np.zeros(3, dtype=np.int64)
+    kernels.run_episodes(
+        world.indptr,
+        world.next_state,
+        world.cum,
+        world.reward,
+        world.entry_terminal,
+        world.start_states,
+        world.start_cum,
+        world.observation_ids,
+        arrays.availability,
+        arrays.policy,
+        arrays.termination,
+        arrays.resolved,
+        interrupt_at,
+        world.n_actions,
+        q,
+        rng,
+        episodes,
+        alpha,
+        eps,
+        gamma,
+        max_opt,
+        step_cap,
+        interrupt,
+        intra,
+        kernels.TIE_BREAK_CODES[tie],
+        learn,
+        decision_cap,
+        subgoal,
+        intrinsic,
+        walk_max,
+        visits,
+        log,
+        lengths,
+        decisions,
+        terminated,
+        err,
+        totals,
+    )
+    if err[0] == kernels.ERR_UNAVAILABLE_CALL:
+        raise UnavailableOptionError(
+            f"option {err[1]} called option {err[2]} in state {err[3]}, outside its "
+            "initiation set: the option's policy does not respect the masks"
+        )
+    return lengths, decisions, terminated, totals
 
 
 def _cat(parts: Sequence[np.ndarray], dtype: Any) -> np.ndarray:

@@ -357,8 +357,8 @@ def enumerate_env(
                         f"the env is stochastic{'' if hook is None else _HOOK_DOUBT}: from state "
                         f"{i} (observation {_show(obs_ids[i], ix)}) action {a} gave "
                         f"{_show_outcome(outcome, ix, hook)} and "
-                        f"{_show_outcome((key, res), ix, hook)}; tabulate needs a deterministic env "
-                        "(describe a stochastic one exactly: transition_matrix() + "
+                        f"{_show_outcome((key, res), ix, hook)}; tabulate needs a deterministic "
+                        "env (describe a stochastic one exactly: transition_matrix() + "
                         "tabular_description(), or a toy-text P), or use the Python path"
                     )
             assert outcome is not None
@@ -425,7 +425,7 @@ def enumerate_env(
 
 
 def _positive_int(x: Any) -> bool:
-    return isinstance(x, (int, np.integer)) and not isinstance(x, bool) and x >= 1
+    return isinstance(x, (int, np.integer)) and not isinstance(x, bool) and bool(x >= 1)
 
 
 def _probe_step_cap(how: _Copies | _Hook, layer: Any, n_act: int, seed: int) -> int | None:

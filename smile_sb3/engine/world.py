@@ -179,14 +179,7 @@ class TabularWorld:
         if empty.size:
             s, a = divmod(int(empty[0]), n_act)
             raise ValueError(f"no transition from state {s} with action {a} ({e.source})")
-        sums = np.bincount(rows, weights=p, minlength=n * n_act)
-        bad = np.flatnonzero(np.abs(sums - 1.0) > 1e-9)
-        if bad.size:
-            s, a = divmod(int(bad[0]), n_act)
-            raise ValueError(
-                f"the probabilities from state {s} with action {a} sum to {sums[bad[0]]!r}, not 1 "
-                f"({e.source})"
-            )
+        _check_row_sums(np.bincount(rows, weights=p, minlength=n * n_act), n_act, e.source)
         indptr = np.concatenate([[0], np.cumsum(counts_per_row)]).astype(np.int64)
         cols = uniq[:, 1].astype(np.int64)
         entry_terminal = uniq[:, 3] != 0
@@ -241,7 +234,9 @@ class TabularWorld:
         self.event_names = event_names
         self.event_counts = event_counts
         if step_cap is not None and (
-            isinstance(step_cap, bool) or not isinstance(step_cap, (int, np.integer)) or step_cap < 1
+            isinstance(step_cap, bool)
+            or not isinstance(step_cap, (int, np.integer))
+            or step_cap < 1
         ):
             raise ValueError(f"step_cap must be an int >= 1 or None, got {step_cap!r}")
         self.step_cap = None if step_cap is None else int(step_cap)
@@ -365,8 +360,12 @@ class TabularWorld:
         r = int(state) * self.n_actions + int(action)
         lo, hi = int(self.indptr[r]), int(self.indptr[r + 1])
         return [
-            (float(self.prob[i]), int(self.next_state[i]), float(self.reward[i]),
-             bool(self.entry_terminal[i]))
+            (
+                float(self.prob[i]),
+                int(self.next_state[i]),
+                float(self.reward[i]),
+                bool(self.entry_terminal[i]),
+            )
             for i in range(lo, hi)
         ]
 
@@ -489,7 +488,9 @@ def _from_description(env: gym.Env[Any, Any], base: Any) -> TabularWorld:
     unknown = set(desc) - {*_DESCRIPTION_KEYS, *_OPTIONAL_KEYS}
     if unknown:
         raise ValueError(f"{name}.tabular_description() has unknown keys {sorted(unknown)}")
-    events = base.transition_events() if callable(getattr(base, "transition_events", None)) else None
+    events = (
+        base.transition_events() if callable(getattr(base, "transition_events", None)) else None
+    )
     world = TabularWorld(
         _transition_matrix(base),
         desc["reward"],
@@ -553,15 +554,19 @@ def _as_csr(P: Any) -> tuple[sp.csr_array, int, int]:
     m.sort_indices()
     if m.data.size and (m.data.min() < 0 or not np.all(np.isfinite(m.data))):
         raise ValueError("P must hold finite, non-negative probabilities")
-    sums = np.asarray(m.sum(axis=1)).ravel()
+    _check_row_sums(np.asarray(m.sum(axis=1)).ravel(), n_act)
+    return m, n, n_act
+
+
+def _check_row_sums(sums: np.ndarray, n_act: int, source: str = "") -> None:
+    """Every row ``s * n_actions + a`` a probability distribution (sums 1 within 1e-9)."""
     bad = np.flatnonzero(np.abs(sums - 1.0) > 1e-9)
     if bad.size:
         s, a = divmod(int(bad[0]), n_act)
         raise ValueError(
             f"P must be row-stochastic: P[{s}, {a}, :] sums to {sums[bad[0]]!r} (and "
-            f"{bad.size - 1} more rows)"
+            f"{bad.size - 1} more rows){f'; {source}' if source else ''}"
         )
-    return m, n, n_act
 
 
 def _row_cumsums(prob: np.ndarray, indptr: np.ndarray) -> np.ndarray:

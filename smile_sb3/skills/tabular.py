@@ -176,6 +176,4 @@ def option_from_q(task: SkillTask, q: np.ndarray, masks: np.ndarray, initial_q: 
     termination = None
     if task.settings.option_termination == "learned":  # where no subgoal value reached s
         termination = ~(masked.max(axis=1) > initial_q)
-    return Option(
-        policy, task.subgoal, n_actions=task.options.n_actions, termination=termination
-    )
+    return Option(policy, task.subgoal, n_actions=task.options.n_actions, termination=termination)
