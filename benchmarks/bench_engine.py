@@ -373,7 +373,7 @@ def part_toytext(args: argparse.Namespace) -> dict[str, Any]:
     for env_id in TOY_ENVS:
         row: dict[str, Any] = {}
         for engine in ("auto", "python"):
-            walls = []
+            walls, cpus = [], []
             for _ in range(args.repeats):
                 with tempfile.TemporaryDirectory() as tmp:
                     cmd = [
@@ -389,14 +389,17 @@ def part_toytext(args: argparse.Namespace) -> dict[str, Any]:
                         "--engine",
                         engine,
                     ]
-                    w0 = time.perf_counter()
+                    w0, c0 = time.perf_counter(), _child_cpu()
                     r = subprocess.run(cmd, capture_output=True, text=True, check=True)
                     walls.append(time.perf_counter() - w0)
+                    cpus.append(_child_cpu() - c0)
             c0, w0 = time.process_time(), time.perf_counter()
             agent = SMILe(gym.make(env_id), seed=0, engine=engine)
             agent.develop(4)
             row[engine] = {
                 "cli_wall_s": min(walls),
+                "cli_cpu_s": min(cpus),
+                "load_average": os.getloadavg()[0],
                 "develop_wall_s": time.perf_counter() - w0,
                 "develop_cpu_s": time.process_time() - c0,
                 "engines": sorted({e for rec in agent.records for e in rec.engines.values()}),
@@ -405,7 +408,8 @@ def part_toytext(args: argparse.Namespace) -> dict[str, Any]:
             }
         out[env_id] = row
         print(
-            f"  {env_id:18s} smile-sb3 develop: {row['auto']['cli_wall_s']:5.2f} s wall "
+            f"  {env_id:18s} smile-sb3 develop: {row['auto']['cli_wall_s']:5.2f} s wall, "
+            f"{row['auto']['cli_cpu_s']:5.2f} s CPU at load {row['auto']['load_average']:.1f} "
             f"(--engine python {row['python']['cli_wall_s']:6.2f} s); the develop call alone "
             f"{row['auto']['develop_wall_s']:.3f} s (python {row['python']['develop_wall_s']:.2f} "
             f"s); {row['auto']['first_line']}",
@@ -465,8 +469,10 @@ def development_table(figures: dict[str, Any]) -> str:
         )
     for env_id, row in (figures.get("toytext") or {}).items():
         lines.append(
-            f"| `smile-sb3 develop --env {env_id}` (4 skills), wall s | "
-            f"{row['auto']['cli_wall_s']:.2f} | {row['python']['cli_wall_s']:.2f} | <= 2 |"
+            f"| `smile-sb3 develop --env {env_id}` (4 skills), wall s (CPU s; load) | "
+            f"{row['auto']['cli_wall_s']:.2f} ({row['auto']['cli_cpu_s']:.2f}; "
+            f"{row['auto']['load_average']:.1f}) | {row['python']['cli_wall_s']:.2f} "
+            f"({row['python']['cli_cpu_s']:.2f}) | <= 2 |"
         )
     m = figures.get("minigrid")
     if m:

@@ -396,12 +396,18 @@ def test_a_bad_hook_gets_a_clear_error() -> None:
         def set_state(self, state: Any) -> None:
             self.bit = state
 
+    class Noisy(Dim):
+        def step(self, a: int) -> tuple[int, float, bool, bool, dict[str, Any]]:
+            if self.np_random.random() < 0.5:
+                a = 1 - a
+            return super().step(a)
+
     with pytest.raises(TypeError, match="hashable"):
         tabulate(Unhashable())
-    with pytest.raises(TabulationError, match=r"stochastic \(or its get_state\(\) / set_state"):
-        tabulate(Blind())  # the second probe starts where the first left the position
     with pytest.raises(TabulationError, match="same state with two observations"):
-        tabulate(Blind(), probes=1)
+        tabulate(Blind())
+    with pytest.raises(TabulationError, match=r"stochastic \(or its get_state\(\) / set_state"):
+        tabulate(Noisy())
 
 
 def test_an_env_that_offers_nothing_names_the_three_ways() -> None:

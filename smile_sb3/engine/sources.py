@@ -228,10 +228,17 @@ def find_state_hook(env: gym.Env[Any, Any]) -> gym.Env[Any, Any] | None:
         layer = layer.env
 
 
-def _reseed(layer: Any, seed: Sequence[int]) -> None:
+def _reseed(layer: Any, seed: Sequence[int]) -> np.random.Generator:
     """Give the env's ``np_random`` a fresh stream (so that two probes differ if it draws)."""
     base = layer.unwrapped
-    base.np_random = np.random.default_rng(list(seed))
+    rng = np.random.default_rng(list(seed))
+    base.np_random = rng
+    return rng
+
+
+def _drew(rng: np.random.Generator, before: Any) -> bool:
+    """Whether the step drew from ``rng`` (its state moved, or the env replaced it)."""
+    return bool(rng.bit_generator.state != before)
 
 
 class _Copies:
@@ -245,11 +252,15 @@ class _Copies:
         obs, _ = self.env.reset(seed=seed)
         return self.index(obs), obs, copy.deepcopy(self.env)
 
-    def step(self, snap: Any, a: int, probe: Sequence[int]) -> tuple[Hashable, Any, Any, tuple]:
+    def step(
+        self, snap: Any, a: int, probe: Sequence[int]
+    ) -> tuple[Hashable, Any, Any, tuple[Any, ...], bool]:
         env = copy.deepcopy(snap)
-        _reseed(env, probe)
+        rng = _reseed(env, probe)
+        before = rng.bit_generator.state
         obs, r, term, _trunc, info = env.step(a)
-        return self.index(obs), obs, env, (float(r), bool(term), _events(info))
+        drew = _drew(rng, before) or env.unwrapped.np_random is not rng
+        return self.index(obs), obs, env, (float(r), bool(term), _events(info)), drew
 
 
 class _Hook:
@@ -274,12 +285,16 @@ class _Hook:
         key = self._key()
         return key, obs, key
 
-    def step(self, snap: Any, a: int, probe: Sequence[int]) -> tuple[Hashable, Any, Any, tuple]:
+    def step(
+        self, snap: Any, a: int, probe: Sequence[int]
+    ) -> tuple[Hashable, Any, Any, tuple[Any, ...], bool]:
         self.env.set_state(snap)
-        _reseed(self.env, probe)
+        rng = _reseed(self.env, probe)
+        before = rng.bit_generator.state
         obs, r, term, _trunc, info = self.env.step(a)
+        drew = _drew(rng, before) or self.env.unwrapped.np_random is not rng
         key = self._key()
-        return key, obs, key, (float(r), bool(term), _events(info))
+        return key, obs, key, (float(r), bool(term), _events(info)), drew
 
 
 def _events(info: Any) -> tuple[str, ...]:
@@ -348,10 +363,12 @@ def enumerate_env(
         for a in range(n_act):
             outcome = None
             for p in range(int(probes)):
-                key, obs, snap, res = how.step(snaps[i], a, (int(seed), i, a, p))
+                key, obs, snap, res, drew = how.step(snaps[i], a, (int(seed), i, a, p))
                 if outcome is None:
                     outcome = (key, res)
                     first = (obs, snap)
+                    if not drew:  # no random number drawn: another seed changes nothing
+                        break
                 elif (key, res) != outcome:
                     raise TabulationError(
                         f"the env is stochastic{'' if hook is None else _HOOK_DOUBT}: from state "

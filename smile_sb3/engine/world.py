@@ -392,12 +392,13 @@ def tabulate(
     ``set_state()`` if the env or one of its wrappers has it (then the states are what
     ``get_state()`` returns, and the outermost layer with the hook is the one stepped), otherwise
     :func:`copy.deepcopy` of the env (the states are then the observations: they must be the
-    whole state). Each step is taken ``probes`` times, each time with a freshly seeded
-    ``np_random``; outcomes that differ (state, reward, termination, ``info["events"]``) mean
-    the env is stochastic and are refused. States reached only by terminating steps are never
-    stepped from (they hold self-loops). The env's ``truncated`` is ignored while enumerating:
-    the time limit is not part of the state. With ``step_cap="probe"`` the env's own time limit
-    is measured instead: the first ``truncated`` on a walk of up to
+    whole state). Each step is taken with a freshly seeded ``np_random`` and, if it drew from
+    it, ``probes - 1`` more times with other seeds; outcomes that differ (state, reward,
+    termination, ``info["events"]``) mean the env is stochastic and are refused (randomness from
+    anything but the env's ``np_random`` is not seen). States reached only by terminating steps
+    are never stepped from (they hold self-loops). The env's ``truncated`` is ignored while
+    enumerating: the time limit is not part of the state. With ``step_cap="probe"`` the env's
+    own time limit is measured instead: the first ``truncated`` on a walk of up to
     :data:`~smile_sb3.engine.sources.PROBE_STEPS` steps from a reset that repeats one action
     (MiniGrid's ``max_steps``; a ``TimeLimit`` inside ``env`` too). The env is reset in the
     process.
