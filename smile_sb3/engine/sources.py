@@ -35,6 +35,7 @@ __all__ = [
     "TabulationError",
     "enumerate_env",
     "find_state_hook",
+    "is_toy_text",
     "toy_text_entries",
 ]
 
@@ -124,7 +125,8 @@ class Entries:
 
 
 # --- toy-text P --------------------------------------------------------------------------------
-def _is_toy_text(base: Any) -> bool:
+def is_toy_text(base: Any) -> bool:
+    """Whether ``base`` carries a toy-text ``P`` (a non-empty mapping or sequence)."""
     P = getattr(base, "P", None)
     return isinstance(P, (Mapping, Sequence)) and len(P) > 0
 
@@ -136,9 +138,9 @@ def toy_text_entries(base: Any, n_actions: int) -> Entries:
     samples from). States are ``0 .. len(P) - 1``, the observation of state ``s`` is ``s``.
 
     Raises:
-        WorldDescriptionError-like ``TypeError`` (via the caller) / ``ValueError``: a malformed
-        ``P`` (the message names the entry), a missing start distribution, or an env whose
-        ``step`` does not follow ``P`` (Taxi with ``fickle_passenger=True``).
+        ValueError: a malformed ``P`` (the message names the entry), a missing start
+            distribution, or an env whose ``step`` does not follow ``P`` (Taxi with
+            ``fickle_passenger=True``).
     """
     name = type(base).__name__
     if getattr(base, "fickle_passenger", False):

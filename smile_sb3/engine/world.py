@@ -24,9 +24,9 @@ from smile_sb3.engine.sources import (
     TabulationError,
     enumerate_env,
     find_state_hook,
+    is_toy_text,
     toy_text_entries,
 )
-from smile_sb3.engine.sources import _is_toy_text as is_toy_text
 from smile_sb3.spaces import StateIndexer
 
 __all__ = ["StateHook", "TabularWorld", "TabulationError", "WorldDescriptionError", "tabulate"]
