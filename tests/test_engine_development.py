@@ -422,6 +422,15 @@ def test_auto_uses_the_engine_where_the_env_describes_itself_and_says_why_not() 
         SMILe(Corridor(), engine="compiled")
 
 
+def test_rl_zoo3s_patched_time_limit_is_a_time_limit() -> None:
+    """Importing rl_zoo3 makes gym.make wrap envs in its PatchedTimeLimit (same truncation)."""
+    import rl_zoo3.gym_patches  # noqa: F401  (patches gymnasium's TimeLimit)
+
+    env = gym.make("FrozenLake-v1", max_episode_steps=33)
+    assert type(env).__name__ == "PatchedTimeLimit"
+    assert EngineEnv.of(env).step_cap == 33
+
+
 def test_bad_engine_arguments_get_clear_errors() -> None:
     env = gym.make("FrozenLake-v1")
     with pytest.raises(ValueError, match="engine must be one of 'auto', 'compiled', 'python'"):

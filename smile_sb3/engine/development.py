@@ -53,6 +53,7 @@ from smile_sb3.spaces import StateIndexer
 
 __all__ = [
     "SAFE_WRAPPERS",
+    "TIME_LIMITS",
     "Acquisition",
     "Babbling",
     "EngineEnv",
@@ -60,8 +61,14 @@ __all__ = [
     "babble",
 ]
 
-SAFE_WRAPPERS = (
+TIME_LIMITS = (
     "gymnasium.wrappers.common.TimeLimit",
+    "rl_zoo3.gym_patches.PatchedTimeLimit",  # what gym.make makes once rl_zoo3 is imported
+)
+"""``TimeLimit`` wrappers: truncation after ``max_episode_steps`` primitive steps."""
+
+SAFE_WRAPPERS = (
+    *TIME_LIMITS,
     "gymnasium.wrappers.common.OrderEnforcing",
     "gymnasium.wrappers.common.PassiveEnvChecker",
     "gymnasium.wrappers.common.RecordEpisodeStatistics",
@@ -148,7 +155,7 @@ class EngineEnv:
         layer_: Any = env
         while True:
             limit = getattr(layer_, "_max_episode_steps", None)
-            if type(layer_).__name__ == "TimeLimit" and limit:
+            if _qualname(layer_) in TIME_LIMITS and limit:
                 caps.append(int(limit))
             if not isinstance(layer_, gym.Wrapper):
                 break
