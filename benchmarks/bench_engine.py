@@ -449,9 +449,9 @@ def part_minigrid(args: argparse.Namespace) -> dict[str, Any]:
         }
         print(
             f"  MiniGrid FourRooms, {engine}: SMILe(env).develop(4) {out[engine]['wall_s']:.2f} s "
-            f"wall ({out[engine]['cpu_s']:.2f} s CPU; world of {world.n_states} states "
-            f"enumerated in {out['tabulate_wall_s']:.2f} s of it; {out[engine]['steps']:,} "
-            "primitive steps)",
+            f"wall ({out[engine]['cpu_s']:.2f} s CPU, the world's enumeration included; "
+            f"{world.n_states} states, enumerated alone in {out['tabulate_wall_s']:.2f} s; "
+            f"{out[engine]['steps']:,} primitive steps)",
             flush=True,
         )
     return out
