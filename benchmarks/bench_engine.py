@@ -434,6 +434,11 @@ def part_minigrid(args: argparse.Namespace) -> dict[str, Any]:
     out["states"] = world.n_states
     out["step_cap"] = world.step_cap
     engines = ["compiled"] + (["python"] if args.minigrid_python else [])
+    enumerated = {
+        "compiled": f", the world's enumeration included: {world.n_states} states, "
+        f"{out['tabulate_wall_s']:.2f} s alone",
+        "python": "",
+    }
     for engine in engines:
         c0, w0 = time.process_time(), time.perf_counter()
         agent = SMILe(HookedNav(), seed=0, engine=engine)
@@ -449,8 +454,7 @@ def part_minigrid(args: argparse.Namespace) -> dict[str, Any]:
         }
         print(
             f"  MiniGrid FourRooms, {engine}: SMILe(env).develop(4) {out[engine]['wall_s']:.2f} s "
-            f"wall ({out[engine]['cpu_s']:.2f} s CPU, the world's enumeration included; "
-            f"{world.n_states} states, enumerated alone in {out['tabulate_wall_s']:.2f} s; "
+            f"wall ({out[engine]['cpu_s']:.2f} s CPU{enumerated[engine]}; "
             f"{out[engine]['steps']:,} primitive steps)",
             flush=True,
         )
