@@ -384,6 +384,22 @@ def _hook_order(world: TabularWorld) -> dict[Any, int]:
     return ids
 
 
+def test_a_hook_may_return_an_array() -> None:
+    """An observation-like array state is keyed by its entries; set_state gets them back."""
+
+    class ArrayHook(Dim):
+        def get_state(self) -> Any:
+            return np.array([self.pos, self.bit], dtype=np.int64)
+
+        def set_state(self, state: Any) -> None:
+            assert isinstance(state, tuple)
+            self.pos, self.bit = (int(v) for v in state)
+
+    a, t = tabulate(ArrayHook()), tabulate(Dim())
+    assert a.n_states == t.n_states > 1
+    assert (a.csr() != t.csr()).nnz == 0
+
+
 def test_a_bad_hook_gets_a_clear_error() -> None:
     class Unhashable(Dim):
         def get_state(self) -> Any:

@@ -61,7 +61,8 @@ class StateHook(Protocol):
     :func:`copy.deepcopy`.
 
     ``get_state()`` returns the env's whole state now, as a hashable value (a tuple of ints is
-    best) that identifies it: two calls give equal values exactly when the env would behave
+    best; a NumPy array is read as the tuple of its entries, which ``set_state`` then gets back)
+    that identifies it: two calls give equal values exactly when the env would behave
     identically from there. Leave out time counters (step counts): time limits are not part of
     the world (the engine applies the env's ``TimeLimit``, and measures the env's own limit).
     ``set_state(state)`` puts the env back into a state that ``get_state()`` returned, so that
@@ -273,12 +274,14 @@ class _Hook:
 
     def _key(self) -> Hashable:
         key = self.env.get_state()
+        if isinstance(key, np.ndarray):  # an observation-like state: its entries are the key
+            key = tuple(key.tolist())
         try:
             hash(key)
         except TypeError:
             raise TypeError(
-                f"{type(self.env).__name__}.get_state() must return a hashable value (e.g. a "
-                f"tuple of ints), got {type(key).__name__}"
+                f"{type(self.env).__name__}.get_state() must return a hashable value or an "
+                f"array (e.g. a tuple of ints), got {type(key).__name__}"
             ) from None
         return key  # type: ignore[no-any-return]
 
