@@ -35,6 +35,10 @@ def test_wheel_layout(tmp_path: Path) -> None:
     assert "smile_sb3/envs/playworld.py" in names
     assert "smile_sb3/callbacks/development.py" in names
     assert "smile_sb3/py.typed" in names
+    for init in sorted((ROOT / "smile_sb3").rglob("__init__.py")):  # every subpackage ships
+        rel = init.relative_to(ROOT).as_posix()
+        if "__pycache__" not in rel:
+            assert rel in names, f"{rel} is not in the wheel: add it to pyproject's packages"
     tops = {n.split("/")[0] for n in names}
     assert "envs" not in tops and "callbacks" not in tops and "tests" not in tops
 
