@@ -34,8 +34,8 @@ class OptionStatsCallback(BaseCallback):
       ``options/ep_decisions`` and ``options/ep_primitive_steps``: mean episode lengths.
 
     Works with any model that calls callbacks with SB3's ``locals`` (``infos``, ``rewards``,
-    ``dones``): DQN, :class:`~smile_sb3.smdp_dqn.SMDPDQN`, PPO / MaskablePPO and
-    :class:`~smile_sb3.OptionQLearning`.
+    ``dones``): DQN, :class:`~smile_sb3.smdp_dqn.SMDPDQN`, PPO / MaskablePPO,
+    :class:`~smile_sb3.smdp_ppo.SMDPPPO` and :class:`~smile_sb3.OptionQLearning`.
 
     Args:
         window: number of recent decisions (and episodes) the means are taken over.

@@ -7,9 +7,14 @@ Algorithms (``--algo``):
   refused with a one-line error: DQN neither masks options outside their initiation sets
   (which :class:`~smile_sb3.OptionsWrapper` rejects) nor discounts by ``gamma**k``; use
   ``smdp-dqn``, which is DQN with both;
-- ``ppo``: SB3's :class:`~stable_baselines3.PPO`; with options, sb3-contrib's
-  :class:`~sb3_contrib.MaskablePPO` (masks from ``action_masks()``). PPO's advantage estimate
-  discounts by ``gamma`` per decision, not ``gamma**k``: an approximation with options;
+- ``ppo``: SB3's :class:`~stable_baselines3.PPO`; with options,
+  :class:`~smile_sb3.smdp_ppo.SMDPPPO` (sb3-contrib's MaskablePPO with masks from
+  ``action_masks()`` and SMDP advantages: ``gamma**k`` bootstraps per decision);
+- ``maskable-ppo``: sb3-contrib's :class:`~sb3_contrib.MaskablePPO`, with or without options
+  (needs an env with ``action_masks()``; without options the options wrapper gives all-True
+  masks). Its advantage estimate discounts by ``gamma`` per decision, not ``gamma**k``: an
+  approximation with options, kept for comparison (what ``ppo`` with options was before
+  SMDPPPO);
 - ``q``: :class:`~smile_sb3.OptionQLearning` (tabular SMDP Q-learning, SMILe Eq. 3).
 
 The option-learning flags (``--interrupt``, ``--intra-option``, ``--tie-break``) set the
@@ -51,7 +56,7 @@ __all__ = [
     "train",
 ]
 
-ALGOS = ("smdp-dqn", "dqn", "ppo", "q")
+ALGOS = ("smdp-dqn", "dqn", "ppo", "maskable-ppo", "q")
 """The values of ``--algo``."""
 
 LEARNER_FLAGS: dict[str, tuple[str, ...]] = {
@@ -59,6 +64,7 @@ LEARNER_FLAGS: dict[str, tuple[str, ...]] = {
     "smdp-dqn": ("interrupt", "intra_option"),
     "dqn": (),
     "ppo": (),
+    "maskable-ppo": (),
 }
 """The option-learning arguments each algorithm has (``OptionQLearning`` and ``SMDPDQN``)."""
 
@@ -75,17 +81,19 @@ _DQN_DEFAULTS: dict[str, Any] = {
     "exploration_final_eps": 0.05,
     "policy_kwargs": {"net_arch": [64, 64]},
 }
+_PPO_DEFAULTS: dict[str, Any] = {
+    "learning_rate": 3e-4,
+    "n_steps": 512,
+    "batch_size": 64,
+    "n_epochs": 10,
+    "ent_coef": 0.01,
+    "policy_kwargs": {"net_arch": [64, 64]},
+}
 DEFAULT_HYPERPARAMS: dict[str, dict[str, Any]] = {
     "smdp-dqn": dict(_DQN_DEFAULTS),
     "dqn": dict(_DQN_DEFAULTS),
-    "ppo": {
-        "learning_rate": 3e-4,
-        "n_steps": 512,
-        "batch_size": 64,
-        "n_epochs": 10,
-        "ent_coef": 0.01,
-        "policy_kwargs": {"net_arch": [64, 64]},
-    },
+    "ppo": dict(_PPO_DEFAULTS),
+    "maskable-ppo": dict(_PPO_DEFAULTS),
     "q": {"learning_rate": 0.6, "exploration_rate": 0.2},
 }
 """Defaults per algorithm (SB3's, scaled to small worlds, not tuned; the same values as the
@@ -273,13 +281,22 @@ def _build_model(
         from stable_baselines3 import DQN
 
         return DQN(policy, env, **common, **kwargs)
-    if has_options:
-        from sb3_contrib import MaskablePPO
+    (cls,) = _algo_classes(algo, has_options)
+    _check_hyperparams(algo, kwargs, [cls])  # e.g. gae_lambda_per, SMDPPPO's only
+    if algo == "maskable-ppo" and not _has_masks(env):
+        raise _cli_error(
+            "--algo maskable-ppo needs action masks, which the options wrapper gives only to "
+            f"observations SMILe can index; this env has {env.observation_space}: use --algo ppo"
+        )
+    return cls(policy, env, **common, **kwargs)
 
-        return MaskablePPO(policy, env, **common, **kwargs)
-    from stable_baselines3 import PPO
 
-    return PPO(policy, env, **common, **kwargs)
+def _has_masks(env: Any) -> bool:
+    try:
+        env.get_wrapper_attr("action_masks")
+    except AttributeError:
+        return False
+    return True
 
 
 def _learner_flags(algo: str, flags: dict[str, Any], hyperparams: dict[str, Any]) -> None:
@@ -306,8 +323,9 @@ def _learner_flags(algo: str, flags: dict[str, Any], hyperparams: dict[str, Any]
         hyperparams[key] = value
 
 
-def _algo_classes(algo: str) -> list[type]:
-    """The classes ``algo`` may build (PPO: plain, or MaskablePPO with options)."""
+def _algo_classes(algo: str, has_options: bool | None = None) -> list[type]:
+    """The classes ``algo`` may build (``ppo``: PPO, or SMDPPPO with options; ``has_options``
+    ``None``: both)."""
     if algo == "q":
         from smile_sb3.tabular import OptionQLearning
 
@@ -320,14 +338,32 @@ def _algo_classes(algo: str) -> list[type]:
         from stable_baselines3 import DQN
 
         return [DQN]
-    from sb3_contrib import MaskablePPO
+    if algo == "maskable-ppo":
+        from sb3_contrib import MaskablePPO
+
+        return [MaskablePPO]
     from stable_baselines3 import PPO
 
-    return [PPO, MaskablePPO]
+    from smile_sb3.smdp_ppo import SMDPPPO
+
+    if has_options is None:
+        return [PPO, SMDPPPO]
+    return [SMDPPPO] if has_options else [PPO]
 
 
-def _check_hyperparams(algo: str, hyperparams: dict[str, Any]) -> None:
+def _init_params(cls: type) -> Any:
+    import inspect
+
+    return inspect.signature(cls.__init__).parameters  # type: ignore[misc]
+
+
+def _check_hyperparams(
+    algo: str, hyperparams: dict[str, Any], classes: list[type] | None = None
+) -> None:
     """A ``ValueError`` naming the key for an unknown hyperparameter or a non-number.
+
+    A key is unknown when none of ``classes`` (default: every class ``algo`` may build, see
+    :func:`_algo_classes`) takes it.
 
     Example:
         >>> _check_hyperparams("dqn", {"learning_rate": "abc"})  # doctest: +ELLIPSIS
@@ -335,19 +371,32 @@ def _check_hyperparams(algo: str, hyperparams: dict[str, Any]) -> None:
         ...
         ValueError: hyperparameter learning_rate='abc' of dqn must be a number (e.g. ...)
     """
-    import inspect
+    every = _algo_classes(algo)
+    signatures = {cls: _init_params(cls) for cls in (classes if classes is not None else every)}
 
-    for cls in _algo_classes(algo):
-        params = inspect.signature(cls.__init__).parameters  # type: ignore[misc]
-        for key, value in hyperparams.items():
-            if key == "policy":
-                continue
-            if key not in params and not any(p.kind is p.VAR_KEYWORD for p in params.values()):
-                known = sorted(k for k in params if k not in ("self", "env") and k[0] != "_")
-                raise ValueError(
-                    f"unknown hyperparameter {key!r} of {algo} ({cls.__name__}); known: "
-                    f"{', '.join(known)}"
-                )
+    def takes(params: Any, key: str) -> bool:
+        return key in params or any(p.kind is p.VAR_KEYWORD for p in params.values())
+
+    for key, value in hyperparams.items():
+        if key == "policy":
+            continue
+        takers = [params for params in signatures.values() if takes(params, key)]
+        if not takers:
+            cls, params = next(iter(signatures.items()))
+            known = sorted(k for k in params if k not in ("self", "env") and k[0] != "_")
+            others = [
+                c.__name__ for c in every if c not in signatures and takes(_init_params(c), key)
+            ]
+            hint = (
+                f" ({key} is {others[0]}'s, which --algo {algo} builds with --options)"
+                if others
+                else ""
+            )
+            raise ValueError(
+                f"unknown hyperparameter {key!r} of {algo} ({cls.__name__}){hint}; known: "
+                f"{', '.join(known)}"
+            )
+        for params in takers:
             default = DEFAULT_HYPERPARAMS[algo].get(key, getattr(params.get(key), "default", None))
             numeric = isinstance(default, (int, float)) and not isinstance(default, bool)
             if numeric and not (isinstance(value, (int, float)) and not isinstance(value, bool)):
@@ -560,7 +609,9 @@ def add_cli(subparsers: Any) -> None:
         help="train SMDP-DQN, DQN, PPO or tabular Q-learning, with or without options",
         description="Train an agent on a Gymnasium env, optionally over SMILe options "
         "(from `smile-sb3 develop`). --algo dqn refuses options (no masks, no gamma**k "
-        "bootstraps): use smdp-dqn. PPO with options is sb3-contrib's MaskablePPO.",
+        "bootstraps): use smdp-dqn. PPO with options is SMDPPPO (MaskablePPO with gamma**k "
+        "advantages); --algo maskable-ppo is sb3-contrib's MaskablePPO as it is (gamma per "
+        "decision), for comparison.",
     )
     p.add_argument("--algo", required=True, choices=ALGOS, help="the learner")
     p.add_argument("--env", default=DEFAULT_ENV, help=f"Gymnasium env id (default {DEFAULT_ENV})")

@@ -1,10 +1,12 @@
-"""rl-zoo3 entry point: train SMDPDQN (and MaskablePPO) over SMILe options with the RL Zoo.
+"""rl-zoo3 entry point: train SMDPDQN and SMDPPPO over SMILe options with the RL Zoo.
 
 ``python -m smile_sb3.zoo train ARGS`` runs ``rl_zoo3.train`` after:
 
-- registering ``smdp_dqn`` (:class:`~smile_sb3.smdp_dqn.SMDPDQN`) and ``ppo_mask``
-  (sb3-contrib's ``MaskablePPO``) in rl-zoo3's ``ALGOS`` (and ``smdp_dqn`` in its
-  hyperparameter samplers, as ``dqn``'s, for ``--optimize``);
+- registering ``smdp_dqn`` (:class:`~smile_sb3.smdp_dqn.SMDPDQN`), ``smdp_ppo``
+  (:class:`~smile_sb3.smdp_ppo.SMDPPPO`, PPO over options with ``gamma**k`` advantages) and
+  ``ppo_mask`` (sb3-contrib's ``MaskablePPO``, per-decision ``gamma``, kept for comparison) in
+  rl-zoo3's ``ALGOS`` (and ``smdp_dqn`` / ``smdp_ppo`` in its hyperparameter samplers, as
+  ``dqn``'s / ``ppo``'s, for ``--optimize``);
 - importing :mod:`smile_sb3` (which registers ``smile_sb3/FourRoom-v0`` and the other envs);
 - passing ``--conf-file smile_sb3/hyperparams/<algo>.yml`` when that file exists and no
   ``--conf-file`` is given (rl-zoo3 only looks for ``hyperparams/<algo>.yml`` inside its own
@@ -25,6 +27,8 @@ Example::
     smile-sb3 develop --env smile_sb3/FourRoom-v0 --skills 4 --out runs/fr
     python -m smile_sb3.zoo train --algo smdp_dqn --env smile_sb3/FourRoom-v0 \\
         --options runs/fr/options.zip -n 20000 --progress
+    python -m smile_sb3.zoo train --algo smdp_ppo --env smile_sb3/FourRoom-v0 \\
+        --options runs/fr/options.zip -n 50000
 
 Needs the ``zoo`` extra: ``pip install "smile-sb3[zoo]"`` (rl-zoo3 >= 2.9.2).
 """
@@ -65,7 +69,7 @@ smile_sb3.zoo adds to rl-zoo3's train:
                         (rl-zoo3's evaluation does not mask options)
   --seed SEED           defaults to 0 here (rl-zoo3 alone draws a random seed)
   --conf-file FILE      defaults to smile_sb3/hyperparams/ALGO.yml where it exists
-                        (smdp_dqn, dqn, ppo, ppo_mask)
+                        (smdp_dqn, smdp_ppo, dqn, ppo, ppo_mask)
 """
 _OPTION_STATS = "smile_sb3.callbacks.OptionStatsCallback"
 
@@ -101,7 +105,7 @@ def options_wrapper(
 
 
 def register_algos() -> dict[str, Any]:
-    """Add ``smdp_dqn`` and ``ppo_mask`` to rl-zoo3's ``ALGOS``; return that dict.
+    """Add ``smdp_dqn``, ``smdp_ppo`` and ``ppo_mask`` to rl-zoo3's ``ALGOS``; return it.
 
     Returns:
         rl-zoo3's ``rl_zoo3.utils.ALGOS`` (name -> algorithm class), updated in place.
@@ -111,8 +115,8 @@ def register_algos() -> dict[str, Any]:
 
     Example:
         >>> algos = register_algos()
-        >>> algos["smdp_dqn"].__name__, algos["ppo_mask"].__name__
-        ('SMDPDQN', 'MaskablePPO')
+        >>> algos["smdp_dqn"].__name__, algos["smdp_ppo"].__name__, algos["ppo_mask"].__name__
+        ('SMDPDQN', 'SMDPPPO', 'MaskablePPO')
     """
     try:
         from rl_zoo3 import hyperparams_opt
@@ -125,16 +129,19 @@ def register_algos() -> dict[str, Any]:
 
     import smile_sb3  # noqa: F401  (registers the envs)
     from smile_sb3.smdp_dqn import SMDPDQN
+    from smile_sb3.smdp_ppo import SMDPPPO
 
     ALGOS["smdp_dqn"] = SMDPDQN
+    ALGOS["smdp_ppo"] = SMDPPPO
     ALGOS.setdefault("ppo_mask", MaskablePPO)
     tables: tuple[dict[str, Any], ...] = (
         hyperparams_opt.HYPERPARAMS_SAMPLER,
         hyperparams_opt.HYPERPARAMS_CONVERTER,
     )
     for table in tables:
-        if "dqn" in table:
-            table.setdefault("smdp_dqn", table["dqn"])
+        for ours, theirs in (("smdp_dqn", "dqn"), ("smdp_ppo", "ppo")):
+            if theirs in table:
+                table.setdefault(ours, table[theirs])
     return ALGOS
 
 
@@ -255,7 +262,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args and args[0] in ("-h", "--help"):
         print(_USAGE)
         print(
-            "\nrl-zoo3's trainer with SMDPDQN (smdp_dqn) and MaskablePPO (ppo_mask) registered, "
+            "\nrl-zoo3's trainer with SMDPDQN (smdp_dqn), SMDPPPO (smdp_ppo) and MaskablePPO "
+            "(ppo_mask) registered, "
             "this package's envs and hyperparameter files; see `python -m smile_sb3.zoo train "
             "--help` for every argument."
         )

@@ -123,7 +123,7 @@ def _options_env(options: OptionSet, subgoal: int | None = None) -> gym.Env[Any,
     return env
 
 
-@pytest.mark.parametrize("algo", ["smdp_dqn", "q", "ppo"])
+@pytest.mark.parametrize("algo", ["smdp_dqn", "q", "ppo", "smdp_ppo"])
 def test_option_stats_callback(
     four_room_options: tuple[OptionSet, Path], tmp_path: Path, algo: str
 ) -> None:
@@ -135,10 +135,14 @@ def test_option_stats_callback(
         model = SMDPDQN("MlpPolicy", env, learning_starts=50, seed=0, device="cpu")
     elif algo == "q":
         model = OptionQLearning(env, seed=0)
-    else:
+    elif algo == "ppo":
         from sb3_contrib import MaskablePPO
 
         model = MaskablePPO("MlpPolicy", env, n_steps=128, batch_size=64, n_epochs=1, seed=0)
+    else:
+        from smile_sb3.smdp_ppo import SMDPPPO
+
+        model = SMDPPPO("MlpPolicy", env, n_steps=128, batch_size=64, n_epochs=1, seed=0)
     model.set_logger(configure(str(tmp_path), ["tensorboard"]))
     model.learn(400, callback=stats)
     assert stats.decisions >= 400

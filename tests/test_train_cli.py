@@ -18,6 +18,7 @@ FAST = {
     "smdp-dqn": ["learning_starts=50"],
     "dqn": ["learning_starts=50"],
     "ppo": ["n_steps=64", "batch_size=32", "n_epochs=1"],
+    "maskable-ppo": ["n_steps=64", "batch_size=32", "n_epochs=1"],
     "q": [],
 }
 
@@ -36,10 +37,21 @@ def _load(algo: str, path: Path, env: Any = None) -> Any:
     from sb3_contrib import MaskablePPO
     from stable_baselines3 import PPO
 
-    try:
-        return MaskablePPO.load(path)
-    except Exception:  # saved by plain PPO
-        return PPO.load(path)
+    from smile_sb3.smdp_ppo import SMDPPPO
+
+    return {"SMDPPPO": SMDPPPO, "MaskablePPO": MaskablePPO, "PPO": PPO}[_saved_class(path)].load(
+        path
+    )
+
+
+def _saved_class(path: Path) -> str:
+    """Which PPO saved ``path``: SMDPPPO saves ``gae_lambda_per``, MaskablePPO a maskable policy."""
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    data, _, _ = load_from_zip_file(path, device="cpu")
+    if "gae_lambda_per" in data:
+        return "SMDPPPO"
+    return "MaskablePPO" if "Maskable" in data["policy_class"].__name__ else "PPO"
 
 
 @pytest.mark.parametrize("with_options", [False, True], ids=["primitives", "options"])
@@ -81,10 +93,21 @@ def test_train_each_algo(
     model = _load(algo, saved, env)
     assert int(model.action_space.n if algo != "q" else model.n_actions) == n_actions
     assert any((tmp_path / "tb").iterdir()), "no TensorBoard run written"
-    if algo == "ppo":
+    if algo in ("ppo", "maskable-ppo"):
         from sb3_contrib import MaskablePPO
 
-        assert isinstance(model, MaskablePPO) == with_options
+        from smile_sb3.smdp_ppo import SMDPPPO
+
+        # ppo: PPO, or SMDPPPO with options; maskable-ppo: MaskablePPO (not SMDPPPO) always
+        expected = {
+            ("ppo", False): "PPO",
+            ("ppo", True): "SMDPPPO",
+            ("maskable-ppo", False): "MaskablePPO",
+            ("maskable-ppo", True): "MaskablePPO",
+        }[algo, with_options]
+        assert _saved_class(saved) == expected
+        assert isinstance(model, MaskablePPO) == (algo == "maskable-ppo" or with_options)
+        assert isinstance(model, SMDPPPO) == (algo == "ppo" and with_options)
 
 
 def test_train_api_counts_primitive_steps(options_file: Path) -> None:
@@ -154,10 +177,43 @@ def test_defaults_match_the_zoo_yaml() -> None:
     yaml = pytest.importorskip("yaml", reason="PyYAML (installed with rl-zoo3) reads the files")
     from smile_sb3.zoo import hyperparams_path
 
-    for algo, zoo_name in [("smdp-dqn", "smdp_dqn"), ("dqn", "dqn"), ("ppo", "ppo")]:
+    pairs = [("smdp-dqn", "smdp_dqn"), ("dqn", "dqn"), ("ppo", "ppo"), ("ppo", "smdp_ppo")]
+    for algo, zoo_name in [*pairs, ("maskable-ppo", "ppo_mask")]:
         path = hyperparams_path(zoo_name)
         assert path is not None
         entry = yaml.safe_load(path.read_text())[ENV]
         for key, value in DEFAULT_HYPERPARAMS[algo].items():
             assert entry[key] == value, (algo, key)
         assert entry["gamma"] == 0.95
+
+
+def test_ppo_with_options_is_smdp_ppo_and_maskable_ppo_stays(options_file: Path) -> None:
+    from sb3_contrib import MaskablePPO
+
+    from smile_sb3.smdp_ppo import SMDPPPO
+
+    fast = {"n_steps": 32, "batch_size": 32, "n_epochs": 1}
+    opts: dict[str, Any] = {"options": str(options_file), "env_kwargs": {"goal": 103}}
+    ppo = train("ppo", ENV, 32, hyperparams=fast, **opts).model
+    assert type(ppo) is SMDPPPO and ppo.gamma == 0.95
+    step = train("ppo", ENV, 32, hyperparams={**fast, "gae_lambda_per": "step"}, **opts).model
+    assert step.gae_lambda_per == "step" and step.rollout_buffer.gae_lambda_per == "step"
+    old = train("maskable-ppo", ENV, 32, hyperparams=fast, **opts).model
+    assert type(old) is MaskablePPO
+    plain = train("maskable-ppo", ENV, 32, hyperparams=fast, env_kwargs={"goal": 103}).model
+    assert type(plain) is MaskablePPO
+
+
+def test_ppo_hyperparameters_of_smdp_ppo_only_need_options(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    rc = main(
+        ["train", "--algo", "ppo", "--env", ENV, "--timesteps", "10", "--no-progress",
+         "--hyperparams", "gae_lambda_per='step'"]
+    )
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert "gae_lambda_per is SMDPPPO's, which --algo ppo builds with --options" in err
+    rc = main(["train", "--algo", "maskable-ppo", "--env", "CartPole-v1", "--timesteps", "10"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "needs action masks" in err and "use --algo ppo" in err

@@ -133,7 +133,7 @@ def test_bad_tie_break_and_conflicting_hyperparams(capsys: pytest.CaptureFixture
         train("q", ENV, 10, tie_break="last")
     with pytest.raises(ValueError, match="interrupt is set twice"):
         train("smdp-dqn", ENV, 10, interrupt=True, hyperparams={"interrupt": False})
-    assert set(LEARNER_FLAGS) == {"q", "smdp-dqn", "dqn", "ppo"}
+    assert set(LEARNER_FLAGS) == {"q", "smdp-dqn", "dqn", "ppo", "maskable-ppo"}
 
 
 def test_zoo_accepts_interrupt_and_intra_option(options_file: Path, tmp_path: Path) -> None:

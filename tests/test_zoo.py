@@ -56,11 +56,32 @@ def test_zoo_trains_maskable_ppo_with_options(options_file: Path, tmp_path: Path
     assert int(model.action_space.n) == 6  # type: ignore[attr-defined]
 
 
+def test_zoo_trains_smdp_ppo_with_options(options_file: Path, tmp_path: Path) -> None:
+    from smile_sb3.smdp_ppo import SMDPPPO
+    from smile_sb3.smdp_ppo.buffers import SMDPRolloutBuffer
+
+    args = ["train", "--algo", "smdp_ppo", "--env", ENV, "-n", "64", "-f", str(tmp_path)]
+    args += ["--seed", "0", "--options", str(options_file)]
+    args += ["-params", "n_steps:64", "batch_size:32", "n_epochs:1", "gae_lambda_per:'step'"]
+    assert main(args) == 0
+    model = SMDPPPO.load(_saved_model(tmp_path, "smdp_ppo"))
+    assert type(model) is SMDPPPO
+    assert int(model.action_space.n) == 6  # type: ignore[attr-defined]
+    assert model.gamma == 0.95 and model.gae_lambda_per == "step"
+    assert model.rollout_buffer_class is SMDPRolloutBuffer
+
+
 def test_registration_and_files() -> None:
+    from smile_sb3.smdp_ppo import SMDPPPO
+
     algos = register_algos()
     assert algos["smdp_dqn"] is SMDPDQN
+    assert algos["smdp_ppo"] is SMDPPPO
     assert "ppo_mask" in algos
-    for algo in ("smdp_dqn", "dqn", "ppo", "ppo_mask"):
+    from rl_zoo3.hyperparams_opt import HYPERPARAMS_SAMPLER
+
+    assert HYPERPARAMS_SAMPLER["smdp_ppo"] is HYPERPARAMS_SAMPLER["ppo"]
+    for algo in ("smdp_dqn", "smdp_ppo", "dqn", "ppo", "ppo_mask"):
         path = hyperparams_path(algo)
         assert path is not None and path.suffix == ".yml"
     assert hyperparams_path("sac") is None

@@ -1,5 +1,5 @@
 # SB3 PPO on the primitive actions of this package's worlds (rl-zoo3 format). With options use
-# ppo_mask (sb3-contrib's MaskablePPO): see ppo_mask.yml.
+# smdp_ppo (SMDPPPO: masks and gamma**k advantages): see smdp_ppo.yml.
 smile_sb3/FourRoom-v0: &fourroom
   n_timesteps: !!float 1e5
   policy: 'MlpPolicy'

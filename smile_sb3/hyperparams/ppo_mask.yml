@@ -1,6 +1,7 @@
 # sb3-contrib MaskablePPO over primitives + SMILe options (rl-zoo3 format; the algo is
 # registered as ppo_mask by smile_sb3.zoo). Masks come from OptionsWrapper.action_masks().
-# PPO's advantages discount by gamma per decision, not gamma**k: an approximation with options.
+# MaskablePPO's advantages discount by gamma per decision, not gamma**k: an approximation with
+# options, kept for comparison; smdp_ppo (SMDPPPO, smdp_ppo.yml) bootstraps with gamma**k.
 smile_sb3/FourRoom-v0: &fourroom
   n_timesteps: !!float 1e5
   policy: 'MlpPolicy'
