@@ -88,6 +88,7 @@ nav:
       - smile_sb3.skills: api/skills.md
       - smile_sb3.engine: api/engine.md
       - smile_sb3.smdp_dqn: api/smdp_dqn.md
+      - smile_sb3.smdp_ppo: api/smdp_ppo.md
       - smile_sb3.envs: api/envs.md
       - smile_sb3.callbacks: api/callbacks.md
       - smile_sb3.plotting: api/plotting.md
