@@ -445,3 +445,53 @@ def test_error_on_bad_option_steps() -> None:
 def test_bad_constructor_arguments(kwargs: dict[str, Any], error: type, match: str) -> None:
     with pytest.raises(error, match=match):
         SMDPPPO("MlpPolicy", Scripted([(0.0, 1, False, False)]), n_steps=4, **kwargs)
+
+
+def test_a_maskable_ppo_file_loads_as_smdp_ppo_with_the_hint(tmp_path: Path) -> None:
+    env = OptionsWrapper(frozen_lake(), lake_options(frozen_lake()), gamma=GAMMA)
+    MaskablePPO("MlpPolicy", env, n_steps=16, batch_size=16, gamma=GAMMA, seed=0).save(
+        tmp_path / "mppo"
+    )
+    with pytest.raises(TypeError, match=r"custom_objects=\{'rollout_buffer_class': None\}"):
+        SMDPPPO.load(tmp_path / "mppo", env=env)
+    model = SMDPPPO.load(tmp_path / "mppo", env=env, custom_objects={"rollout_buffer_class": None})
+    assert isinstance(model.rollout_buffer, SMDPRolloutBuffer)
+    assert model.gae_lambda_per == "decision"
+    model.learn(16)
+
+
+class ScriptedDict(Scripted):
+    """:class:`Scripted` with ``Dict`` observations (``MultiInputPolicy``)."""
+
+    def __init__(self, script: list[tuple[float, int, bool, bool]]) -> None:
+        super().__init__(script)
+        self.observation_space = spaces.Dict({"s": spaces.Discrete(5)})  # type: ignore[assignment]
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:  # type: ignore[override]
+        obs, info = super().reset(**kwargs)
+        return {"s": obs}, info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        obs, r, term, trunc, info = super().step(action)
+        return {"s": obs}, r, term, trunc, info
+
+
+def test_dict_observations_get_the_dict_buffer() -> None:
+    script = [(1.0, 1, False, False), (2.0, 3, False, True), (3.0, 2, False, False)]
+    model = SMDPPPO(
+        "MultiInputPolicy",
+        ScriptedDict(script),
+        n_steps=3,
+        batch_size=3,
+        gamma=GAMMA,
+        gae_lambda=LAM,
+        policy_kwargs=TINY,
+        seed=0,
+        device="cpu",
+    )
+    assert isinstance(model.rollout_buffer, SMDPDictRolloutBuffer)
+    _constant_value(model, 2.0)
+    _collect(model)
+    np.testing.assert_allclose(
+        model.rollout_buffer.returns.ravel(), [3.84976, 3.458, 4.62], rtol=1e-5
+    )

@@ -227,7 +227,9 @@ class SMDPPPO(MaskablePPO):
             raise TypeError(
                 "rollout_buffer_class must be an SMDP rollout buffer (SMDPRolloutBuffer, "
                 "SMDPDictRolloutBuffer or a subclass; they store option_steps), got "
-                f"{getattr(self.rollout_buffer_class, '__name__', self.rollout_buffer_class)}"
+                f"{getattr(self.rollout_buffer_class, '__name__', self.rollout_buffer_class)}; "
+                "pass None for the default (to load a MaskablePPO file as SMDPPPO: "
+                "SMDPPPO.load(path, custom_objects={'rollout_buffer_class': None}))"
             )
         given = self.rollout_buffer_kwargs.get("gae_lambda_per", self.gae_lambda_per)
         if given != self.gae_lambda_per:
