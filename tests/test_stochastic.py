@@ -1,4 +1,4 @@
-"""The checks of tests/stochastic.py: each accepts a right sample and rejects a clearly wrong one."""
+"""The checks of tests/stochastic.py: each accepts a right sample, rejects a clearly wrong one."""
 
 from __future__ import annotations
 
