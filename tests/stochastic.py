@@ -185,18 +185,33 @@ def check_same_distribution(
 
 
 def merge_rare(
-    counts_a: np.ndarray, counts_b: np.ndarray, min_total: int = 20
+    counts_a: Sequence[int] | np.ndarray,
+    counts_b: Sequence[int] | np.ndarray,
+    min_expected: float = MIN_EXPECTED,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Merge the categories whose joint count is below ``min_total`` into one last category.
+    """Merge the categories too rare for :func:`check_same_distribution` into one.
 
-    Which categories merge depends on the data of both samples only through their sum, so the
-    test of :func:`check_same_distribution` keeps its level (up to the usual approximation).
+    A category is rare where its expected count in the smaller sample, ``(a + b) * min(n_a,
+    n_b) / (n_a + n_b)``, is below ``min_expected``; the rare ones become one last category,
+    itself folded into the least frequent other category if it is still rare. Which categories
+    merge depends on the samples only through their sum, so the test keeps its level (up to the
+    usual approximation).
+
+    Example:
+        >>> a, b = merge_rare([500, 3, 2, 400], [480, 1, 4, 420])
+        >>> a.tolist(), b.tolist()
+        ([500, 400, 5], [480, 420, 5])
     """
     a, b = np.asarray(counts_a, np.int64), np.asarray(counts_b, np.int64)
-    rare = (a + b) < min_total
+    total = a + b
+    frac = min(a.sum(), b.sum()) / max(total.sum(), 1)
+    rare = total * frac < min_expected
     if not rare.any():
         return a, b
-    return (
-        np.append(a[~rare], a[rare].sum()),
-        np.append(b[~rare], b[rare].sum()),
-    )
+    a2, b2 = np.append(a[~rare], a[rare].sum()), np.append(b[~rare], b[rare].sum())
+    if (a2[-1] + b2[-1]) * frac < min_expected and a2.size > 2:
+        j = int(np.argmin((a2 + b2)[:-1]))
+        a2[j] += a2[-1]
+        b2[j] += b2[-1]
+        a2, b2 = a2[:-1], b2[:-1]
+    return a2, b2
