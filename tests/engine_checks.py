@@ -23,6 +23,7 @@ The worlds:
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import gymnasium as gym
@@ -260,10 +261,16 @@ def distribution_sample(engine: bool, runs: int, seed: int = 0, **overrides: Any
             m.learn(DIST_EPISODES)
         else:
             m.learn(2**62, max_episodes=DIST_EPISODES, log_interval=0, reset_num_timesteps=False)
-        lengths = np.asarray(m.episode_lengths[-DIST_EPISODES:])
-        decisions = np.asarray(m.episode_decisions[-DIST_EPISODES:])
-        out[_outcome(lengths, decisions)] += 1
+    lengths = np.asarray(m.episode_lengths).reshape(runs, DIST_EPISODES)
+    decisions = np.asarray(m.episode_decisions).reshape(runs, DIST_EPISODES)
+    for ln, dec in zip(lengths, decisions):
+        out[_outcome(ln, dec)] += 1
     return out
+
+
+@functools.lru_cache(maxsize=4)
+def _python_reference(runs: int) -> np.ndarray:
+    return distribution_sample(False, runs, 2)
 
 
 def check_engine_matches_python(
@@ -275,9 +282,13 @@ def check_engine_matches_python(
     test of homogeneity over the (steps, decisions) categories, rare ones merged).
 
     With the settings of :data:`DIST_SETTINGS` (epsilon 0.5, random ties, interruption) each of
-    these changes on one side moves the distribution far beyond the test's tolerance:
-    exploration off, ties to the first action, interruption off.
+    these changes on one side moves the distribution far beyond the test's tolerance (p-values
+    below 1e-6 over the seeds tried, against alpha = 1e-4): exploration off, ties to the first
+    action, interruption off. The Python sample without overrides is computed once per process.
     """
     en = distribution_sample(True, runs, 1, **(engine_overrides or {}))
-    py = distribution_sample(False, runs, 2, **(python_overrides or {}))
+    if python_overrides:
+        py = distribution_sample(False, runs, 2, **python_overrides)
+    else:
+        py = _python_reference(runs)
     check_same_distribution(*merge_rare(en, py))
