@@ -202,6 +202,57 @@ def train_frozen_lake(vec_env_cls: type, **kwargs: Any) -> tuple[SMDPDQN, Stops]
     return model, stops
 
 
+class WorkerWeights(BaseCallback):
+    """Every few steps: the weights of the interrupt hook in each worker, against the model's
+    online network (which only ``train()`` changes, so at a step it holds the latest training
+    step's weights). The hooks are installed at the first training step."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.checks = 0
+        self.after_training = 0
+        self.first: dict[str, th.Tensor] | None = None
+
+    def _on_step(self) -> bool:
+        if self.n_calls % 4:
+            return True
+        own = {k: v.detach().cpu().clone() for k, v in self.model.q_net.state_dict().items()}
+        if self.first is None:
+            self.first = own
+        trained = self.model._n_updates > 0
+        for hook in self.training_env.get_attr("interrupt"):
+            if hook is None and not trained:
+                continue  # installed at the first training step (before it options run out)
+            theirs = hook.q_net.state_dict()
+            assert theirs.keys() == own.keys()
+            for k, v in own.items():
+                assert th.equal(theirs[k].cpu(), v), (k, self.model._n_updates)
+        self.checks += 1
+        self.after_training += trained
+        return True
+
+
+@pytest.mark.parametrize("vec_env_cls", [DummyVecEnv, SubprocVecEnv])
+def test_workers_interrupt_with_the_latest_training_steps_weights(vec_env_cls: type) -> None:
+    """Through ``learn()``: after each training step the workers' hooks hold the new weights
+    (README: "the weights reach the workers after each training step")."""
+    venv = frozen_lake_vec(vec_env_cls)
+    try:
+        model = SMDPDQN(
+            "MlpPolicy", venv, gamma=GAMMA, learning_starts=10, train_freq=2, interrupt=True,
+            policy_kwargs={"net_arch": [16]}, seed=0, device="cpu", learning_rate=1e-2,
+            buffer_size=2000, batch_size=8,
+        )  # fmt: skip
+        cb = WorkerWeights()
+        model.learn(100, callback=cb)
+    finally:
+        venv.close()
+    assert cb.checks >= 10 and cb.after_training >= 8
+    assert cb.first is not None
+    moved = [not th.equal(v, model.q_net.state_dict()[k].cpu()) for k, v in cb.first.items()]
+    assert any(moved)  # training changed the weights, so a stale worker would have failed
+
+
 def stored_rows(model: SMDPDQN) -> dict[str, np.ndarray]:
     buf = model.replay_buffer
     n = buf.pos  # type: ignore[union-attr]
