@@ -422,8 +422,16 @@ def test_max_option_steps_cuts_an_option_like_the_wrapper() -> None:
     py = python_run(_DescribedChain(6, rewards, terminal=5), opts, 3, **kw)
     en = engine_run(world, opts, 3, **kw)
     assert_same(py, en)
-    # the option ran 4 steps in state 0: Q(0, option) = 2 + 0.6 (gamma^4 max Q(0, .) - 2)
-    assert en.q_table[0, 2] < 2.0 and en.episode_lengths[0] > 4
+    assert en.episode_lengths[0] > 4  # the cut option was one decision of several
+    # one decision, cut after 4 steps (the step cap of 4 truncates there too, which
+    # bootstraps): Q(0, option) = 2 + 0.6 (gamma^4 max Q(0, .) - 2), max Q(0, .) = 2
+    one = {**kw, "step_cap": 4}
+    expected = 2 + 0.6 * (GAMMA**4 * 2.0 - 2)
+    py1 = python_run(_DescribedChain(6, rewards, terminal=5), opts, 1, **one)
+    en1 = engine_run(world, opts, 1, **one)
+    assert en1.episode_decisions.tolist() == [1] and en1.episode_lengths.tolist() == [4]
+    assert en1.q_table[0, 2] == pytest.approx(expected, abs=1e-12)
+    assert py1.q_table[0, 2] == pytest.approx(expected, abs=1e-12)
 
 
 def test_options_are_unavailable_outside_their_initiation_sets() -> None:

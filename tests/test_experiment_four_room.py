@@ -7,6 +7,7 @@ import dataclasses
 import json
 from collections import deque
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -90,7 +91,9 @@ def test_tiny_protocol_files_table_and_jobs_invariance(tmp_path: Path, capsys) -
     assert dt["q_learning"]["primitive"][0] == pytest.approx(dt["q_learning"]["decisions"][0])
 
 
-def test_step_cap_and_hyperparameters_are_used(tmp_path: Path) -> None:
+def test_step_cap_and_hyperparameters_are_used(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     base = dict(
         goals=3, seeds=1, episodes=3, density_runs=1, babbling_episodes=3,
         acquisition_episodes=10, diffusion=False, figures=False, progress=False,
@@ -102,9 +105,34 @@ def test_step_cap_and_hyperparameters_are_used(tmp_path: Path) -> None:
         t = np.asarray(capped["totals"][m])
         assert (t <= 3 * 30).all()
     assert any((np.asarray(capped["totals"][m]) == 3 * 30).any() for m in METHODS)
-    other = run(FourRoomConfig(**base, step_cap=30, exploration_rate=1.0, out=str(tmp_path / "b")))
-    assert other["config"]["exploration_rate"] == 1.0
-    assert other["totals"] != capped["totals"] or other["curves"] != capped["curves"]
+    # the task learners (on either engine) get the configured hyperparameters
+    import smile_sb3.engine as engine_mod
+    import smile_sb3.experiments.four_room as four_room
+
+    seen: list[tuple[str, float, float, float]] = []
+
+    def spy(name: str, cls: Any) -> Any:
+        def make(*args: Any, **kw: Any) -> Any:
+            seen.append((name, kw["exploration_rate"], kw["learning_rate"], kw["gamma"]))
+            return cls(*args, **kw)
+
+        return make
+
+    monkeypatch.setattr(four_room, "OptionQLearning", spy("python", four_room.OptionQLearning))
+    monkeypatch.setattr(
+        engine_mod, "CompiledQLearning", spy("compiled", engine_mod.CompiledQLearning)
+    )
+    cfg = FourRoomConfig(
+        **base, step_cap=30, exploration_rate=1.0, learning_rate=0.3, gamma=0.9,
+        out=str(tmp_path / "b"),
+    )  # fmt: skip
+    for engine in ("compiled", "python"):
+        seen.clear()
+        other = run(dataclasses.replace(cfg, engine=engine, out=str(tmp_path / engine)))
+        assert other["config"]["exploration_rate"] == 1.0
+        # one task learner per goal, seed and method, all on the engine asked for
+        assert len(seen) == 3 * len(METHODS)
+        assert {s for s in seen} == {(engine, 1.0, 0.3, 0.9)}
 
 
 def test_bad_arguments_are_one_line_errors(tmp_path: Path, capsys) -> None:

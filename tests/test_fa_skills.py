@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import torch as th
 from gymnasium import spaces
+from stable_baselines3.common.callbacks import BaseCallback
 
 from smile_sb3 import OptionSet, OptionsWrapper, SMILe
 from smile_sb3.envs import FourRoomEnv
@@ -254,6 +255,16 @@ def test_checkpoint_resume_with_network_options(tmp_path: Path) -> None:
     assert resumed.develop(n_skills=2).to_bytes() == full.to_bytes()
 
 
+class _Infos(BaseCallback):
+    def __init__(self) -> None:
+        super().__init__()
+        self.infos: list[dict[str, Any]] = []
+
+    def _on_step(self) -> bool:
+        self.infos.extend(self.locals["infos"])
+        return True
+
+
 def test_network_options_in_subprocess_envs() -> None:
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
@@ -269,7 +280,13 @@ def test_network_options_in_subprocess_envs() -> None:
     )
     try:
         model = SMDPDQN("MlpPolicy", venv, learning_starts=20, seed=0, device="cpu")
-        model.learn(60)
-        assert model.primitive_steps >= 60
+        infos = _Infos()
+        model.learn(60, callback=infos)
+        # the workers ran the network option (unpickled there) for whole decisions, and the
+        # learner counted the primitive steps the workers reported
+        ran = [i for i in infos.infos if i["option"] >= 0]
+        assert ran and all(i["option_steps"] >= 1 for i in ran)
+        assert model.primitive_steps == sum(i["option_steps"] for i in infos.infos)
+        assert model.num_timesteps == len(infos.infos) >= 60
     finally:
         venv.close()

@@ -29,7 +29,9 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 from stable_baselines3.dqn.policies import DQNPolicy
+from stochastic import check_categorical
 
+from smile_sb3 import Option, OptionSet, OptionsWrapper
 from smile_sb3.smdp_dqn import (
     SMDPDQN,
     MaskableDQNPolicy,
@@ -456,8 +458,8 @@ def test_exploration_is_uniform_over_available_actions() -> None:
         [int(model.predict(np.int64(3), action_masks=mask)[0]) for _ in range(600)], minlength=6
     )
     model.exploration_rate = 0.0
-    assert counts[~mask].sum() == 0
-    assert (counts[mask] > 120).all()  # about 200 each
+    # never a masked action; uniform over the three others (chi-square at alpha = 1e-4)
+    check_categorical(counts, mask / mask.sum())
 
 
 def test_invalid_masks_are_clear_errors() -> None:
@@ -523,9 +525,13 @@ def test_subproc_vec_env_with_fake_wrapper() -> None:
     )
     try:
         model = make_model(vec_env)
-        model.learn(300)
+        infos = CollectInfos()
+        model.learn(300, callback=infos)
         assert model.num_timesteps == 300
-        assert model.primitive_steps >= 300
+        # the workers' option steps reach the learner's count; options (3 and 2 steps) ran
+        assert model.primitive_steps == sum(info["option_steps"] for info in infos.infos)
+        assert {info["option_steps"] for info in infos.infos} == {1, 2, 3}
+        assert model.primitive_steps > 300
     finally:
         vec_env.close()
 
@@ -535,15 +541,13 @@ def frozen_lake() -> gym.Env[Any, Any]:
 
 
 def test_subproc_vec_env_with_options_wrapper() -> None:
-    wrappers = pytest.importorskip("smile_sb3.wrappers")
-    options_mod = pytest.importorskip("smile_sb3.options")
     base = frozen_lake()
-    options = options_mod.OptionSet.for_env(base)
+    options = OptionSet.for_env(base)
     top_row = np.isin(np.arange(16), [0, 1, 2])
     # o0: "right" along the top row to state 3; o1 ("down" to 14), which can start at 2 or 6.
-    options.add(options_mod.Option(np.full(16, 2), subgoal=3, initiation=top_row, n_actions=4))
+    options.add(Option(np.full(16, 2), subgoal=3, initiation=top_row, n_actions=4))
     options.add(
-        options_mod.Option(
+        Option(
             np.full(16, 1), subgoal=14, initiation=np.isin(np.arange(16), [2, 6]), n_actions=5
         )
     )
@@ -551,7 +555,7 @@ def test_subproc_vec_env_with_options_wrapper() -> None:
         frozen_lake,
         n_envs=2,
         seed=0,
-        wrapper_class=wrappers.OptionsWrapper,
+        wrapper_class=OptionsWrapper,
         wrapper_kwargs={"options": options, "gamma": GAMMA},
         vec_env_cls=SubprocVecEnv,
         vec_env_kwargs={"start_method": "fork"},

@@ -143,12 +143,25 @@ def test_develop_until_flat_with_none() -> None:
 
 
 @pytest.mark.parametrize("measure", ["entropy", "controllability"])
-def test_other_local_interest_measures(measure: str) -> None:
+def test_other_local_interest_measures(measure: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    # the record's rho is the named measure of the babbling model the iteration built
+    from smile_sb3.interest import get_local_interest, smile_local_interest
+
+    models: list = []
+    motivate = SMILe.motivate
+    monkeypatch.setattr(
+        SMILe, "motivate", lambda self, m, rec=None: models.append(m) or motivate(self, m, rec)
+    )
     agent = SMILe(gym.make("smile_sb3/FourRoom-v0"), seed=0, local_interest=measure, **SMALL)
     agent.develop(1)
-    smile = SMILe(gym.make("smile_sb3/FourRoom-v0"), seed=0, **SMALL)
-    smile.develop(1)
-    assert agent.records[0].local_interest != smile.records[0].local_interest
+    model, rec = models[-1], agent.records[0]
+    idx = model.states()
+    P = model.matrix(idx)
+    rho = get_local_interest(measure)(
+        P, action_matrices=model.action_matrices(agent.options.n_actions, idx)
+    )
+    np.testing.assert_allclose(rec.visited_local_interest, rho, rtol=1e-12, atol=1e-12)
+    assert not np.allclose(rho, smile_local_interest(P))  # not the default measure
 
 
 def test_parameters_are_used() -> None:

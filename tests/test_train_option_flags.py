@@ -11,7 +11,6 @@ from pathlib import Path
 import pytest
 
 import smile_sb3  # noqa: F401
-from smile_sb3 import OptionQLearning
 from smile_sb3.cli import main
 from smile_sb3.smdp_dqn import SMDPDQN
 from smile_sb3.train import LEARNER_FLAGS, make_train_env, train
@@ -51,9 +50,6 @@ def test_smdp_dqn_flags_reach_the_model_and_its_file(
 
 
 def test_q_flags_reach_the_model(options_file: Path) -> None:
-    pytest.importorskip("smile_sb3.tabular")
-    if "tie_break" not in OptionQLearning.__init__.__code__.co_varnames:
-        pytest.skip("OptionQLearning has no tie_break yet (issue 9, tabular part)")
     rc = main(
         [
             *BASE,
