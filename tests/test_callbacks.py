@@ -142,7 +142,14 @@ def test_option_stats_callback(
     model.set_logger(configure(str(tmp_path), ["tensorboard"]))
     model.learn(400, callback=stats)
     assert stats.decisions >= 400
-    assert stats.primitive_steps >= stats.decisions
+    # the callback's count against the learner's own (PPO has none: options of several steps
+    # ran, so there are more primitive steps than decisions)
+    if algo == "smdp_dqn":
+        assert stats.primitive_steps == model.primitive_steps
+    elif algo == "q":
+        assert stats.primitive_steps == model.num_primitive_steps
+    else:
+        assert stats.primitive_steps > stats.decisions
     assert sum(stats.usage.values()) == stats.decisions
     assert any(k >= 0 for k in stats.usage), "options were never chosen"
     assert stats.mean_duration >= 1

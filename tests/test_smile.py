@@ -213,7 +213,9 @@ def test_gymnasium_toy_text_end_to_end(tmp_path: Path, env_id: str, kwargs: dict
     task = OptionsWrapper(gym.make(env_id, **kwargs), loaded, gamma=0.95)
     model = OptionQLearning(task, seed=0).learn(3000)
     assert model.q_table.shape == (env.observation_space.n, 6)
-    assert model.num_primitive_steps >= model.num_timesteps
+    assert model.num_timesteps == 3000
+    # the options ran: some decisions took several primitive steps
+    assert model.num_primitive_steps > model.num_timesteps
 
 
 def test_bad_arguments() -> None:

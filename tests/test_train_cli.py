@@ -92,7 +92,8 @@ def test_train_api_counts_primitive_steps(options_file: Path) -> None:
         "smdp-dqn", ENV, 100, options=str(options_file), hyperparams={"learning_starts": 20}
     )
     assert result.decisions == 100
-    assert result.primitive_steps >= 100
+    # the reported count (OptionStatsCallback) is the learner's own (the sum of option_steps)
+    assert result.primitive_steps == result.model.primitive_steps
     a = train("q", ENV, 500, seed=3, options=str(options_file)).model.q_table
     b = train("q", ENV, 500, seed=3, options=str(options_file)).model.q_table
     np.testing.assert_array_equal(a, b)
