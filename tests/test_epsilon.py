@@ -127,7 +127,7 @@ def test_smdp_dqn_warm_up_is_uniform_and_training_explores_with_epsilon() -> Non
     exploration draws masked options or is not uniform, or that explores at another rate."""
     warm, n, eps = 320, 1600, 0.25  # decisions, over 8 envs
     model = _stay_dqn(
-        8, learning_starts=warm, gradient_steps=0, exploration_initial_eps=eps,
+        8, learning_starts=warm, gradient_steps=0, train_freq=20, exploration_initial_eps=eps,
         exploration_final_eps=eps, interrupt=False, intra_option=False,
     )  # fmt: skip
     obs = np.int64(0)
