@@ -495,3 +495,51 @@ def test_dict_observations_get_the_dict_buffer() -> None:
     np.testing.assert_allclose(
         model.rollout_buffer.returns.ravel(), [3.84976, 3.458, 4.62], rtol=1e-5
     )
+
+
+# ------------------------------------------------- exploration: the masked policy's sampling
+
+
+def test_rollout_actions_follow_the_masked_policy() -> None:
+    """PPO's exploration is sampling from its policy: in a rollout, at every mask, the actions
+    are drawn from softmax(logits) renormalised over the available actions, and never a masked
+    one (``tests/stochastic.check_categorical``: chi-square at alpha = 1e-4, exact zeros).
+
+    The policy is made state-independent (zero weights, hand-set biases), so the decisions that
+    share a mask are i.i.d. draws of one categorical. Rejects a rollout that ignores the masks
+    (option 1, the largest logit, is masked on most states), samples greedily, or draws
+    uniformly.
+    """
+    from stochastic import check_categorical
+
+    env = OptionsWrapper(frozen_lake(), lake_options(frozen_lake()), gamma=GAMMA)
+    model = SMDPPPO(
+        "MlpPolicy",
+        env,
+        n_steps=3000,
+        batch_size=100,
+        gamma=GAMMA,
+        policy_kwargs=TINY,
+        seed=0,
+        device="cpu",
+    )
+    logits = np.array([0.0, 0.5, 0.0, 0.2, 1.0, 3.0])
+    with th.no_grad():
+        model.policy.action_net.weight.zero_()
+        model.policy.action_net.bias.copy_(th.as_tensor(logits))
+    _collect(model)
+    buf = model.rollout_buffer
+    actions = buf.actions.reshape(-1).astype(int)
+    masks = buf.action_masks.reshape(len(actions), -1).astype(bool)
+    patterns, which = np.unique(masks, axis=0, return_inverse=True)
+    tested = 0
+    for i, pattern in enumerate(patterns):
+        drawn = actions[which.ravel() == i]
+        probs = np.where(pattern, np.exp(logits), 0.0)
+        probs /= probs.sum()
+        if len(drawn) * probs[pattern].min() < 5:
+            continue  # too few decisions with this mask for the chi-square approximation
+        check_categorical(np.bincount(drawn, minlength=len(logits)), probs)
+        tested += 1
+    # the start state's mask (o0 available, o1 not) and the primitives-only mask at least
+    assert tested >= 2, patterns
