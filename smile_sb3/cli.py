@@ -69,8 +69,25 @@ def _add_develop(sub: Any) -> None:
         "Gymnasium env. Writes OUT/options.zip, OUT/records.json, OUT/checkpoint.zip and, for "
         "grid envs, OUT/interest_map.png.",
     )
-    p.add_argument("--env", default=DEFAULT_ENV, help=f"Gymnasium env id (default {DEFAULT_ENV})")
-    p.add_argument("--skills", type=_positive_int, default=4, help="number of skills (default 4)")
+    p.add_argument(
+        "--env",
+        default=None,
+        help=f"Gymnasium env id (default {DEFAULT_ENV}; with --resume, the checkpoint's)",
+    )
+    p.add_argument(
+        "--env-kwargs",
+        type=_parse_key_value,
+        nargs="+",
+        default=None,
+        metavar="KEY=VALUE",
+        help="gym.make arguments, e.g. is_slippery=False (with --resume, the checkpoint's)",
+    )
+    p.add_argument(
+        "--skills",
+        type=_positive_int,
+        default=None,
+        help="number of skills (default 4; with --resume, the checkpoint's)",
+    )
     p.add_argument(
         "--seed",
         type=_nonneg_int,
@@ -79,7 +96,16 @@ def _add_develop(sub: Any) -> None:
     )
     p.add_argument("--out", default="runs/develop", help="output folder (default runs/develop)")
     p.add_argument(
-        "--resume", action="store_true", help="continue from OUT/checkpoint.zip if it exists"
+        "--resume",
+        action="store_true",
+        help="continue from OUT/checkpoint.zip if it exists (its env, env kwargs, skills and "
+        "settings; a different value given is refused)",
+    )
+    p.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="start afresh in OUT even if it holds a run (its checkpoint, options, records and "
+        "interest map are replaced)",
     )
     p.add_argument("--babbling-episodes", type=_positive_int, default=None)
     p.add_argument("--babbling-episode-steps", type=_positive_int, default=None)
@@ -110,11 +136,14 @@ def _add_develop(sub: Any) -> None:
     p.add_argument(
         "--learner",
         choices=("tabular", "dqn"),
-        default="tabular",
+        default=None,
         help="skill learner: tabular (Eq. 3, default) or dqn (SMDPDQN, function approximation)",
     )
     p.add_argument(
-        "--dqn-timesteps", type=_positive_int, default=20_000, help="decisions per skill (dqn)"
+        "--dqn-timesteps",
+        type=_positive_int,
+        default=None,
+        help="decisions per skill (dqn; default 20000)",
     )
     p.add_argument(
         "--engine",
@@ -128,18 +157,78 @@ def _add_develop(sub: Any) -> None:
     p.set_defaults(func=_run_develop)
 
 
-def _check_resume(agent: Any, args: argparse.Namespace, ckpt: Path) -> None:
-    """Refuse a ``--resume`` whose ``--seed`` or ``--skills`` contradicts the checkpoint."""
-    if args.seed is not None and args.seed != agent.seed:
+_SETTINGS = {  # develop's flags that set a SMILe constant: (flag, config key)
+    "babbling_episodes": "--babbling-episodes",
+    "babbling_episode_steps": "--babbling-episode-steps",
+    "acquisition_episodes": "--acquisition-episodes",
+    "interest_gamma": "--interest-gamma",
+    "local_interest": "--local-interest",
+    "subgoal_rule": "--subgoal-rule",
+    "option_termination": "--option-termination",
+}
+_DEVELOP_OUTPUTS = ("checkpoint.zip", "options.zip", "records.json", "interest_map.png")
+
+
+def _parse_key_value(text: str) -> tuple[str, Any]:
+    from smile_sb3.train import _parse_hyperparam
+
+    return _parse_hyperparam(text)
+
+
+def _shown(value: Any) -> str:
+    """A flag's value as the command line writes it (``{"a": 1}`` as ``a=1``)."""
+    if isinstance(value, dict):
+        return " ".join(f"{k}={v}" for k, v in value.items()) or "(none)"
+    return str(value)
+
+
+def _refuse_changed(flag: str, given: Any, kept: Any, ckpt: Path) -> None:
+    if given is not None and given != kept:
         raise CLIError(
-            f"--seed {args.seed} differs from the seed {agent.seed} of {ckpt}: a resumed run "
-            f"keeps its seed (drop --seed, or start afresh in another --out)"
+            f"{flag} {_shown(given)} differs from the {_shown(kept)} of {ckpt}: a resumed run "
+            f"keeps the settings it started with (drop {flag}, or start afresh with --overwrite "
+            "or in another --out)"
         )
-    if args.skills < len(agent.options):
+
+
+def _resume_settings(args: argparse.Namespace, ckpt: Path) -> dict[str, Any]:
+    """The run to continue: env, env kwargs, skills, learner from ``ckpt``; flags checked.
+
+    A flag given with ``--resume`` must agree with the checkpoint (``--skills`` may grow the
+    run; ``--engine`` may change where the phases run): else a :class:`CLIError`.
+    """
+    from smile_sb3.smile import read_checkpoint
+
+    state, _ = read_checkpoint(ckpt)
+    run = state.get("run") or {}
+    cfg = state["config"]
+    done = sum(1 for r in state["records"] if r.get("subgoal") is not None)
+    if run:
+        _refuse_changed("--env", args.env, run["env"], ckpt)
+        given_kwargs = None if args.env_kwargs is None else dict(args.env_kwargs)
+        _refuse_changed("--env-kwargs", given_kwargs, run["env_kwargs"], ckpt)
+        _refuse_changed("--learner", args.learner, run["learner"], ckpt)
+        _refuse_changed("--dqn-timesteps", args.dqn_timesteps, run.get("dqn_timesteps"), ckpt)
+    if args.seed is not None and args.seed != cfg["seed"]:
         raise CLIError(
-            f"--skills {args.skills} is below the {len(agent.options)} skills {ckpt} already "
-            f"has: pass --skills {len(agent.options)} or more (its options are kept as they are)"
+            f"--seed {args.seed} differs from the seed {cfg['seed']} of {ckpt}: a resumed run "
+            f"keeps its seed (drop --seed, or start afresh with --overwrite or in another --out)"
         )
+    for key, flag in _SETTINGS.items():
+        _refuse_changed(flag, getattr(args, key), cfg.get(key), ckpt)
+    skills = args.skills if args.skills is not None else run.get("skills", 4)
+    if skills < done:
+        raise CLIError(
+            f"--skills {skills} is below the {done} skills {ckpt} already has: pass --skills "
+            f"{done} or more (its options are kept as they are)"
+        )
+    return {
+        "env": run.get("env", args.env or DEFAULT_ENV),
+        "env_kwargs": run.get("env_kwargs", dict(args.env_kwargs or [])),
+        "skills": skills,
+        "learner": run.get("learner", args.learner or "tabular"),
+        "dqn_timesteps": run.get("dqn_timesteps", args.dqn_timesteps),
+    }
 
 
 def _run_develop(args: argparse.Namespace) -> int:
@@ -148,46 +237,57 @@ def _run_develop(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     check_writable_dir(out, "--out")
-    env = make_env(args.env, develop=True)
-    kwargs = {
-        k: v
-        for k, v in {
-            "babbling_episodes": args.babbling_episodes,
-            "babbling_episode_steps": args.babbling_episode_steps,
-            "acquisition_episodes": args.acquisition_episodes,
-            "interest_gamma": args.interest_gamma,
-            "local_interest": args.local_interest,
-            "subgoal_rule": args.subgoal_rule,
-            "option_termination": args.option_termination,
-            "engine": args.engine,
-        }.items()
-        if v is not None
-    }
-    if args.learner == "dqn":
+    if args.resume and args.overwrite:
+        raise CLIError("--resume and --overwrite contradict each other: pass one of them")
+    if args.tensorboard is not None:
+        check_writable_dir(args.tensorboard, "--tensorboard")
+    ckpt = out / "checkpoint.zip"
+    resumed = args.resume and ckpt.exists()
+    if resumed:
+        run = _resume_settings(args, ckpt)
+    else:
+        if ckpt.exists() and not args.overwrite:
+            raise CLIError(
+                f"{ckpt} exists: pass --resume to continue it, --overwrite to start afresh, or "
+                "choose another --out"
+            )
+        run = {
+            "env": args.env or DEFAULT_ENV,
+            "env_kwargs": dict(args.env_kwargs or []),
+            "skills": 4 if args.skills is None else args.skills,
+            "learner": args.learner or "tabular",
+            "dqn_timesteps": args.dqn_timesteps,
+        }
+    env = make_env(run["env"], develop=True, **run["env_kwargs"])
+    if args.overwrite:
+        for name in _DEVELOP_OUTPUTS:
+            (out / name).unlink(missing_ok=True)
+    kwargs: dict[str, Any] = (
+        {} if resumed else {k: getattr(args, k) for k in _SETTINGS if getattr(args, k) is not None}
+    )
+    if args.engine is not None:
+        kwargs["engine"] = args.engine
+    if run["learner"] == "dqn":
         from smile_sb3.skills import DQNSkillLearner
 
-        kwargs["skill_learner"] = DQNSkillLearner(total_timesteps=args.dqn_timesteps)
-    ckpt = out / "checkpoint.zip"
-    if args.resume and ckpt.exists():
+        steps = 20_000 if run["dqn_timesteps"] is None else run["dqn_timesteps"]
+        kwargs["skill_learner"] = DQNSkillLearner(total_timesteps=steps)
+    if resumed:
         agent = SMILe.resume(ckpt, env, **kwargs)
-        resumed = True
-        _check_resume(agent, args, ckpt)
-        print(f"resuming from {ckpt} with {len(agent.options)} skills")
+        print(f"resuming from {ckpt} with {len(agent.options)} skills ({run['env']})")
     else:
-        if ckpt.exists() and not args.resume:
-            raise CLIError(f"{ckpt} exists: pass --resume to continue it, or choose another --out")
-        resumed = False
         seed = 0 if args.seed is None else args.seed
         agent = SMILe(env, seed=seed, checkpoint_dir=out, **kwargs)
+    agent.run_info = run
     callbacks = []
     if args.tensorboard is not None:
         from smile_sb3.callbacks import TensorBoardDevelopmentCallback
 
-        run = tensorboard_run_dir(
-            args.tensorboard, f"SMILe_{_safe_name(args.env)}_s{agent.seed}", resume=resumed
+        tb_run = tensorboard_run_dir(
+            args.tensorboard, f"SMILe_{_safe_name(run['env'])}_s{agent.seed}", resume=resumed
         )
-        callbacks.append(TensorBoardDevelopmentCallback(run))
-        print(f"TensorBoard run: {run}")
+        callbacks.append(TensorBoardDevelopmentCallback(tb_run))
+        print(f"TensorBoard run: {tb_run}")
     if agent.engine != "python":
         eng = agent.engine_env()
         if eng is None:
@@ -201,7 +301,9 @@ def _run_develop(args: argparse.Namespace) -> int:
                 f"{eng.world.n_states} states, {cap})"
             )
     try:
-        options = agent.develop(args.skills, callback=callbacks, progress_bar=not args.no_progress)
+        options = agent.develop(
+            run["skills"], callback=callbacks, progress_bar=not args.no_progress
+        )
     except KeyboardInterrupt:
         if not ckpt.exists():
             raise KeyboardInterrupt("interrupted before the first skill: nothing saved") from None
@@ -214,7 +316,8 @@ def _run_develop(args: argparse.Namespace) -> int:
     from smile_sb3.options import atomic_write_bytes
 
     records = {
-        "env": args.env,
+        "env": run["env"],
+        "env_kwargs": run["env_kwargs"],
         "seed": agent.seed,
         "config": agent.get_config(),
         "subgoals": options.subgoals,
@@ -231,7 +334,7 @@ def _run_develop(args: argparse.Namespace) -> int:
             env,
             agent.records,
             png,
-            title=f"{args.env}: {what} per iteration (as numbered in records.json)",
+            title=f"{run['env']}: {what} per iteration (as numbered in records.json)",
         )
         print(f"wrote {png}")
     return 0
@@ -283,16 +386,44 @@ def _output_lock(args: argparse.Namespace) -> Any:
 
     from smile_sb3._lock import lock_output
 
-    # the folder is checked first: a bad --out / --save is a one-line error, not a traceback
-    if args.command in ("develop", "reproduce") and getattr(args, "out", None):
-        check_writable_dir(args.out, "--out")
-        return lock_output(args.out)
-    if args.command == "train" and getattr(args, "save", None):
-        from smile_sb3.train import _zip_name
+    stack = contextlib.ExitStack()
+    # the folder is checked first: a bad --out / --save is a one-line error, not a traceback;
+    # a folder made for a run that fails before writing anything there is removed again
+    try:
+        if args.command in ("develop", "reproduce") and getattr(args, "out", None):
+            stack.enter_context(_removed_if_left_empty(Path(args.out)))
+            check_writable_dir(args.out, "--out")
+            stack.enter_context(lock_output(args.out))
+        elif args.command == "train" and getattr(args, "save", None):
+            from smile_sb3.train import _zip_name
 
-        check_writable_dir(Path(args.save).parent, "--save's folder")
-        return lock_output(_zip_name(args.save), file=True, what="model file")
-    return contextlib.nullcontext()
+            stack.enter_context(_removed_if_left_empty(Path(args.save).parent))
+            check_writable_dir(Path(args.save).parent, "--save's folder")
+            stack.enter_context(lock_output(_zip_name(args.save), file=True, what="model file"))
+    except BaseException:
+        stack.close()
+        raise
+    return stack
+
+
+def _removed_if_left_empty(folder: Path) -> Any:
+    """A context that removes, on exit, the folders of ``folder``'s path it did not find on
+    entry and that are still empty (deepest first)."""
+    import contextlib
+
+    @contextlib.contextmanager
+    def scope() -> Any:
+        created = [p for p in (folder, *folder.parents) if not p.exists()]
+        try:
+            yield
+        finally:
+            for p in created:
+                try:
+                    p.rmdir()
+                except OSError:
+                    break
+
+    return scope()
 
 
 def main(argv: Sequence[str] | None = None) -> int:

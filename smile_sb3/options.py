@@ -20,6 +20,7 @@ import numpy as np
 from smile_sb3.spaces import PerState, StateIndexer
 
 __all__ = [
+    "BoundedZip",
     "Option",
     "OptionSet",
     "OptionsFileError",
@@ -91,6 +92,102 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+ZIP_MAX_MEMBERS = 4096
+"""Most members a zip file this package reads (options, checkpoints, tabular models) may hold."""
+ZIP_MAX_MEMBER_BYTES = 256 * 2**20
+"""Largest inflated size of one member (256 MiB): bounded before reading, and while reading."""
+ZIP_MAX_TOTAL_BYTES = 2**30
+"""Largest inflated size of all members together (1 GiB)."""
+
+
+class BoundedZip:
+    """A ``zipfile.ZipFile`` for reading whose members are bounded in number and size.
+
+    The zip directory's sizes are checked on opening (:data:`ZIP_MAX_MEMBERS`,
+    :data:`ZIP_MAX_MEMBER_BYTES`, :data:`ZIP_MAX_TOTAL_BYTES`) and each member is read at most
+    to its declared size plus one byte, so a file that inflates to gigabytes (a zip bomb, or a
+    directory that lies) is refused with one line, an :class:`OptionsFileError`, before any
+    large allocation. Other errors are ``zipfile.BadZipFile`` & co., as ``zipfile`` raises them.
+
+    Example:
+        >>> buf = io.BytesIO()
+        >>> with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
+        ...     zf.writestr("big.json", b" " * 1000)
+        >>> with BoundedZip(io.BytesIO(buf.getvalue()), "f.zip", max_member_bytes=999) as zf:
+        ...     pass  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        smile_sb3.options.OptionsFileError: f.zip: member big.json inflates to 1,000 bytes ...
+    """
+
+    def __init__(
+        self,
+        file: str | os.PathLike[str] | io.BytesIO,
+        source: str,
+        *,
+        max_members: int | None = None,
+        max_member_bytes: int | None = None,
+        max_total_bytes: int | None = None,
+    ) -> None:
+        self.source = source
+        self.max_member_bytes = (
+            ZIP_MAX_MEMBER_BYTES if max_member_bytes is None else max_member_bytes
+        )
+        max_members = ZIP_MAX_MEMBERS if max_members is None else max_members
+        max_total = ZIP_MAX_TOTAL_BYTES if max_total_bytes is None else max_total_bytes
+        self.zf = zipfile.ZipFile(file)
+        try:
+            infos = self.zf.infolist()
+            if len(infos) > max_members:
+                raise self._refuse(f"holds {len(infos):,} members (the limit is {max_members:,})")
+            for info in infos:
+                if info.file_size > self.max_member_bytes:
+                    raise self._refuse(
+                        f"member {info.filename} inflates to {info.file_size:,} bytes (the "
+                        f"limit is {self.max_member_bytes:,})"
+                    )
+            total = sum(info.file_size for info in infos)
+            if total > max_total:
+                raise self._refuse(
+                    f"inflates to {total:,} bytes in all (the limit is {max_total:,})"
+                )
+        except BaseException:
+            self.zf.close()
+            raise
+
+    def _refuse(self, what: str) -> OptionsFileError:
+        return OptionsFileError(
+            f"{self.source}: {what}: not a file smile-sb3 wrote; refusing to read it"
+        )
+
+    def __enter__(self) -> BoundedZip:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.zf.close()
+
+    def namelist(self) -> list[str]:
+        return self.zf.namelist()
+
+    def read(self, name: str) -> bytes:
+        """The member ``name``, read to at most its declared size (CRC checked at its end)."""
+        info = self.zf.getinfo(name)
+        with self.zf.open(info) as fh:
+            data = fh.read(min(info.file_size, self.max_member_bytes) + 1)
+        if len(data) > info.file_size:  # pragma: no cover - zipfile itself stops there
+            raise self._refuse(f"member {name} inflates past its declared {info.file_size:,} bytes")
+        return data
+
+    def testzip(self) -> str | None:
+        """The first member whose CRC does not match, or ``None`` (each read bounded)."""
+        for name in self.zf.namelist():
+            try:
+                self.read(name)
+            except zipfile.BadZipFile:
+                return name
+        return None
 
 
 def _npy_bytes(arr: np.ndarray) -> bytes:
@@ -506,7 +603,7 @@ class OptionSet:
     def from_bytes(cls, data: bytes, source: str = "<bytes>") -> OptionSet:
         """Parse the zip format; raise :class:`OptionsFileError` if it is not a valid file."""
         try:
-            with zipfile.ZipFile(io.BytesIO(data)) as zf:
+            with BoundedZip(io.BytesIO(data), source) as zf:
                 bad = zf.testzip()
                 if bad is not None:
                     raise OptionsFileError(f"{source}: member {bad} is corrupt (CRC mismatch)")
@@ -574,7 +671,10 @@ class OptionSet:
         """
         p = resolve_path(path, for_writing=False)
         if not p.exists():
-            raise FileNotFoundError(f"options file not found: {path} (nor {p})")
+            tried = f"{path}" if str(p) == str(path) else f"{path} (nor {p})"
+            raise FileNotFoundError(
+                f"options file not found: {tried}; smile-sb3 develop writes one (OUT/options.zip)"
+            )
         if p.is_dir():
             hint = f": pass {p / 'options.zip'}" if (p / "options.zip").is_file() else ""
             raise FileNotFoundError(f"{path} is a folder, not an options file{hint}")

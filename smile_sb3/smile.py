@@ -36,7 +36,14 @@ from smile_sb3.wrappers.options_wrapper import OptionsWrapper
 if TYPE_CHECKING:  # the engine (numba) is imported when it runs, not with smile_sb3
     from smile_sb3.engine import EngineEnv, OptionArrays, TabularWorld
 
-__all__ = ["ENGINES", "IterationRecord", "SMILe", "SkillLearner", "TabularSkillLearner"]
+__all__ = [
+    "ENGINES",
+    "IterationRecord",
+    "SMILe",
+    "SkillLearner",
+    "TabularSkillLearner",
+    "read_checkpoint",
+]
 
 ENGINES = ("auto", "compiled", "python")
 """The values of ``SMILe(engine=...)`` (``smile-sb3 develop --engine``)."""
@@ -412,6 +419,9 @@ class SMILe:
             int(env.action_space.n), self.indexer.n_states, self.indexer.signature()
         )
         self.records: list[IterationRecord] = []
+        self.run_info: dict[str, Any] = {}
+        """What made this run, saved in the checkpoint as it is (JSON): ``smile-sb3 develop``
+        keeps its env id, env kwargs, skills and learner there, which ``--resume`` reuses."""
         self.model: TransitionModel | None = None
         self.flattened = False
         self.engine = engine
@@ -876,6 +886,8 @@ class SMILe:
             "records": [r.to_dict() for r in self.records],
             "indexer": self.indexer.signature(),
         }
+        if self.run_info:
+            state["run"] = self.run_info
         date = (1980, 1, 1, 0, 0, 0)
         with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
             zf.writestr(zipfile.ZipInfo("state.json", date), json.dumps(state, sort_keys=True))
@@ -899,18 +911,7 @@ class SMILe:
         p = Path(checkpoint)
         if p.is_dir():
             p = p / "checkpoint.zip"
-        if not p.exists():
-            raise FileNotFoundError(f"no checkpoint at {checkpoint}")
-        try:
-            with zipfile.ZipFile(p) as zf:
-                state = json.loads(zf.read("state.json"))
-                opt_bytes = zf.read("options.zip")
-        except (zipfile.BadZipFile, KeyError, ValueError) as exc:
-            raise OptionsFileError(f"checkpoint {p} is corrupt or truncated ({exc})") from exc
-        if state.get("version") != CHECKPOINT_VERSION:
-            raise OptionsFileError(
-                f"checkpoint {p} has version {state.get('version')}, expected {CHECKPOINT_VERSION}"
-            )
+        state, opt_bytes = read_checkpoint(p)
         cfg = dict(state["config"])
         seed = cfg.pop("seed")
         learner = cfg.pop("skill_learner", "tabular")
@@ -948,8 +949,39 @@ class SMILe:
             options.n_primitive, options.n_states, agent.indexer.signature(), list(options)
         )
         agent.records = [IterationRecord.from_dict(r) for r in state["records"]]
+        agent.run_info = dict(state.get("run") or {})
         return agent
 
     def records_json(self) -> list[dict[str, Any]]:
         """The records as JSON-able dicts."""
         return [r.to_dict() for r in self.records]
+
+
+def read_checkpoint(path: str | os.PathLike[str]) -> tuple[dict[str, Any], bytes]:
+    """The ``state.json`` (a dict) and ``options.zip`` (bytes) of a checkpoint file.
+
+    Its members are bounded in number and size (:class:`smile_sb3.options.BoundedZip`).
+
+    Raises:
+        FileNotFoundError: no such file.
+        OptionsFileError: corrupt, truncated, too large, or of another version.
+    """
+    from smile_sb3.options import BoundedZip
+
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"no checkpoint at {path}")
+    try:
+        with BoundedZip(p, f"checkpoint {p}") as zf:
+            state = json.loads(zf.read("state.json"))
+            opt_bytes = zf.read("options.zip")
+    except OptionsFileError:
+        raise
+    except (zipfile.BadZipFile, KeyError, ValueError, OSError) as exc:
+        raise OptionsFileError(f"checkpoint {p} is corrupt or truncated ({exc})") from exc
+    if not isinstance(state, dict) or state.get("version") != CHECKPOINT_VERSION:
+        version = state.get("version") if isinstance(state, dict) else None
+        raise OptionsFileError(
+            f"checkpoint {p} has version {version}, expected {CHECKPOINT_VERSION}"
+        )
+    return state, opt_bytes

@@ -827,10 +827,14 @@ class OptionQLearning:
         p = resolve_path(path, for_writing=False)
         if not p.exists():
             raise FileNotFoundError(f"model file not found: {path}")
+        from smile_sb3.options import BoundedZip, OptionsFileError
+
         try:
-            with zipfile.ZipFile(p) as zf:
+            with BoundedZip(p, str(p)) as zf:
                 data = json.loads(zf.read("data.json"))
                 q = np.load(io.BytesIO(zf.read("q_table.npy")), allow_pickle=False)
+        except OptionsFileError:
+            raise  # too large: one line (a ValueError too)
         except (zipfile.BadZipFile, KeyError, ValueError, EOFError) as exc:
             raise ValueError(f"{p} is not a valid OptionQLearning file ({exc})") from exc
         if env is None:

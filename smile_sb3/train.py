@@ -631,6 +631,8 @@ def _run_train(args: argparse.Namespace) -> int:
     check_gamma(args.gamma)
     if args.save is not None:
         check_writable_dir(Path(args.save).parent, "--save's folder")
+    if args.tensorboard is not None:
+        check_writable_dir(args.tensorboard, "--tensorboard")
     result = train(
         args.algo,
         args.env,

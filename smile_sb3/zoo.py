@@ -41,6 +41,7 @@ import gymnasium as gym
 
 __all__ = [
     "OPTIONS_ENV_VAR",
+    "check_env_arguments",
     "hyperparams_path",
     "main",
     "options_wrapper",
@@ -227,6 +228,56 @@ def zoo_arguments(argv: Sequence[str]) -> tuple[list[str], str | None] | str:
     return args, options
 
 
+def check_env_arguments(args: Sequence[str]) -> str | None:
+    """Make the env of rl-zoo3's ``--env`` / ``--env-kwargs`` once, before training.
+
+    Returns the one-line error where it cannot be made (rl-zoo3 alone raises a traceback);
+    warns on stderr (``smile_sb3.zoo: warning: ...``) where it pays no reward at all (a
+    Four-Room world without a goal), as ``smile-sb3 train`` does.
+
+    Example:
+        >>> check_env_arguments(["--env", "nosuchmod:X-v0"])  # doctest: +ELLIPSIS
+        "cannot make env 'nosuchmod:X-v0': No module named 'nosuchmod'..."
+        >>> check_env_arguments(["--env", "smile_sb3/FourRoom-v0", "--env-kwargs", "goal:103"])
+    """
+    import argparse
+    import contextlib
+    import io
+
+    from rl_zoo3.utils import StoreDict
+
+    from smile_sb3._cli_common import CLIError, make_env
+    from smile_sb3.envs.four_room import FourRoomEnv
+
+    pre = argparse.ArgumentParser(add_help=False)
+    pre.add_argument("--env", default="CartPole-v1")  # rl-zoo3's default
+    pre.add_argument("--env-kwargs", nargs="+", action=StoreDict, default={})
+    try:
+        known, _ = pre.parse_known_args(list(args))
+    except (SystemExit, ValueError, SyntaxError, NameError) as exc:
+        return f"--env-kwargs: expected KEY:VALUE ... ({exc})"
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):  # make_env's MiniGrid line
+            env = make_env(known.env, **(known.env_kwargs or {}))
+    except (CLIError, TypeError, ValueError) as exc:
+        message = str(exc)
+        return (
+            message
+            if message.startswith("cannot make env")
+            else (f"cannot make env {known.env!r}: {' '.join(message.split())}")
+        )
+    inner = env.unwrapped
+    if isinstance(inner, FourRoomEnv) and inner.goal_state is None:
+        print(
+            f"smile_sb3.zoo: warning: {known.env} has no goal: every reward is 0, so there is "
+            "nothing to learn; give it one, e.g. --env-kwargs goal:103 (the bottom-right "
+            "corner; rl-zoo3's KEY:VALUE syntax)",
+            file=sys.stderr,
+        )
+    env.close()
+    return None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run ``rl_zoo3.train`` with this package's algorithms, envs and hyperparameters.
 
@@ -283,6 +334,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"smile_sb3.zoo: error: {prepared}", file=sys.stderr)
         return 2
     args, options = prepared
+    problem = check_env_arguments(args)
+    if problem is not None:
+        print(f"smile_sb3.zoo: error: {problem}", file=sys.stderr)
+        return 2
     old_argv = sys.argv
     old_env = os.environ.get(OPTIONS_ENV_VAR)
     try:
