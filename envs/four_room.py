@@ -113,6 +113,9 @@ class FourRoomEnv(gym.Env[np.int64, np.int64]):
     """
 
     metadata = {"render_modes": ["ansi", "rgb_array"], "render_fps": 8}
+    task_kwargs = ("goal", "start", "render_mode")
+    """Arguments that set the task, not the dynamics: options developed without a goal fit a
+    world with one (see :meth:`smile_sb3.OptionSet.check_env`)."""
 
     def __init__(
         self,

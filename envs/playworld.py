@@ -196,6 +196,9 @@ class PlayworldEnv(gym.Env[np.ndarray, np.int64]):
     """
 
     metadata = {"render_modes": ["ansi", "rgb_array"], "render_fps": 4}
+    task_kwargs = ("task", "render_mode")
+    """Arguments that set the task, not the dynamics (see
+    :meth:`smile_sb3.OptionSet.check_env`)."""
 
     #: Side of one grid cell in ``rgb_array`` renders, in pixels.
     cell_pixels: ClassVar[int] = 16

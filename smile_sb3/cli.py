@@ -325,6 +325,12 @@ def _run_develop(args: argparse.Namespace) -> int:
     }
     atomic_write_bytes(out / "records.json", json.dumps(records, indent=1).encode())
     print(f"{len(options)} skills, subgoals {options.subgoals}")
+    useless = [r.iteration for r in agent.records if r.warnings]
+    if useless:
+        print(
+            f"{len(useless)} of them may be useless (iterations {useless}: see the warnings "
+            "above, kept in records.json as each record's warnings)"
+        )
     print(f"wrote {path} and {out / 'records.json'}")
     scored = any(r.visited_interest or r.visited_rule_scores for r in agent.records)
     if grid_layout(env) is not None and scored:

@@ -475,6 +475,9 @@ class OptionSet:
         n_states: number of states of the env's :class:`~smile_sb3.spaces.StateIndexer`.
         indexer: the indexer's :meth:`~smile_sb3.spaces.StateIndexer.signature`, checked on load.
         options: initial options, added in order.
+        env_id: the id of the env the options were developed on (``env.spec.id``; ``None``:
+            unknown), stored in the file and checked by :meth:`check_env`.
+        env_kwargs: that env's ``gym.make`` arguments (``env.spec.kwargs``), stored likewise.
 
     Example:
         >>> import numpy as np
@@ -490,12 +493,16 @@ class OptionSet:
         n_states: int,
         indexer: dict[str, Any] | None = None,
         options: Sequence[Option] = (),
+        env_id: str | None = None,
+        env_kwargs: dict[str, Any] | None = None,
     ) -> None:
         if int(n_primitive) < 1:
             raise ValueError(f"n_primitive must be >= 1, got {n_primitive}")
         self.n_primitive = int(n_primitive)
         self.n_states = int(n_states)
         self.indexer = dict(indexer) if indexer is not None else None
+        self.env_id = env_id
+        self.env_kwargs = None if env_kwargs is None else dict(env_kwargs)
         self._options: list[Option] = []
         for o in options:
             self.add(o)
@@ -505,7 +512,8 @@ class OptionSet:
         """An (empty by default) option set matching ``env``'s spaces."""
         n_prim = _primitive_count(env)
         ix = StateIndexer(env.observation_space)
-        return cls(n_prim, ix.n_states, ix.signature(), options)
+        env_id, env_kwargs = env_identity(env)
+        return cls(n_prim, ix.n_states, ix.signature(), options, env_id, env_kwargs)
 
     def add(self, option: Option) -> None:
         """Append ``option``; its policy must choose among the actions that exist now."""
@@ -557,7 +565,14 @@ class OptionSet:
 
     def prefix(self, k: int) -> OptionSet:
         """The option set ``O^k`` made of the first ``k`` options."""
-        return OptionSet(self.n_primitive, self.n_states, self.indexer, self._options[:k])
+        return OptionSet(
+            self.n_primitive,
+            self.n_states,
+            self.indexer,
+            self._options[:k],
+            self.env_id,
+            self.env_kwargs,
+        )
 
     # --- file format ---------------------------------------------------------------------
     def to_bytes(self) -> bytes:
@@ -583,6 +598,8 @@ class OptionSet:
             "indexer": self.indexer,
             "options": entries,
         }
+        if self.env_id is not None:
+            manifest["env"] = {"id": self.env_id, "kwargs": self.env_kwargs or {}}
         buf = io.BytesIO()
         with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
             for name, data in [
@@ -639,7 +656,15 @@ class OptionSet:
                             np.load(io.BytesIO(blobs["termination.npy"]), allow_pickle=False)
                         )
                     opts.append(opt)
-                return cls(manifest["n_primitive"], manifest["n_states"], manifest["indexer"], opts)
+                made_on = manifest.get("env") or {}
+                return cls(
+                    manifest["n_primitive"],
+                    manifest["n_states"],
+                    manifest["indexer"],
+                    opts,
+                    made_on.get("id"),
+                    made_on.get("kwargs"),
+                )
         except OptionsFileError:
             raise
         except (
@@ -657,17 +682,26 @@ class OptionSet:
             ) from exc
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str], env: gym.Env[Any, Any] | None) -> OptionSet:
-        """Read an options file and check it against ``env``.
+    def load(
+        cls,
+        path: str | os.PathLike[str],
+        env: gym.Env[Any, Any] | None,
+        *,
+        match_env_id: bool = True,
+    ) -> OptionSet:
+        """Read an options file and check it against ``env`` (see :meth:`check_env`).
 
         Args:
             path: the file (``"x"`` also finds ``"x.zip"``).
             env: the (primitive-action) env the options are for; ``None`` skips the check.
+            match_env_id: refuse an env whose id differs from the one the options were
+                developed on (``False``: use them anyway, where the spaces fit).
 
         Raises:
             FileNotFoundError: no such file, or ``path`` is a folder.
-            OptionsFileError: corrupt, truncated, another version, or made for another env
-                (different state or action counts, or observation space).
+            OptionsFileError: corrupt, truncated, too large, another version, or made for
+                another env (another env id, different state or action counts, or
+                observation space).
         """
         p = resolve_path(path, for_writing=False)
         if not p.exists():
@@ -680,11 +714,30 @@ class OptionSet:
             raise FileNotFoundError(f"{path} is a folder, not an options file{hint}")
         out = cls.from_bytes(p.read_bytes(), source=str(p))
         if env is not None:
-            out.check_env(env, source=str(p))
+            out.check_env(env, source=str(p), match_env_id=match_env_id)
         return out
 
-    def check_env(self, env: gym.Env[Any, Any], source: str = "options") -> None:
-        """Raise :class:`OptionsFileError` unless these options fit ``env``."""
+    def check_env(
+        self, env: gym.Env[Any, Any], source: str = "options", *, match_env_id: bool = True
+    ) -> None:
+        """Raise :class:`OptionsFileError` unless these options fit ``env``.
+
+        The spaces must fit (primitive actions, states, the observation indexer); then, where both
+        the options and ``env`` know their env id (``env.spec.id``), the ids must be equal
+        unless ``match_env_id=False``: CliffWalking's options would fit a 6x8 FrozenLake map's
+        spaces, not its dynamics. ``gym.make`` arguments that differ give a warning, except
+        those the env lists in its ``task_kwargs`` (Four-Room's ``goal``: options developed
+        without a goal are made for worlds with one).
+
+        Example:
+            >>> import gymnasium as gym
+            >>> options = OptionSet.for_env(gym.make("CliffWalking-v1"))
+            >>> lake = gym.make("FrozenLake-v1", desc=["SFFFFFFF"] * 5 + ["FFFFFFFG"])
+            >>> options.check_env(lake)  # doctest: +ELLIPSIS
+            Traceback (most recent call last):
+            ...
+            smile_sb3.options.OptionsFileError: options were developed on CliffWalking-v1; ...
+        """
         n_prim = _primitive_count(env)
         if n_prim != self.n_primitive:
             raise OptionsFileError(
@@ -702,6 +755,30 @@ class OptionSet:
             raise OptionsFileError(
                 f"{source} have {self.n_states} states; this env has {ix.n_states}"
             )
+        env_id, env_kwargs = env_identity(env)
+        if match_env_id and self.env_id is not None and env_id is not None:
+            if env_id != self.env_id:
+                raise OptionsFileError(
+                    f"{source} were developed on {self.env_id}; this env is {env_id} (the spaces "
+                    "fit, the dynamics need not): load them with the env they were developed "
+                    "on, or pass match_env_id=False to use them anyway"
+                )
+            task = set(getattr(env.unwrapped, "task_kwargs", ()))
+            mine, theirs = self.env_kwargs or {}, env_kwargs or {}
+            differ = sorted(
+                k for k in set(mine) | set(theirs) if k not in task and mine.get(k) != theirs.get(k)
+            )
+            if differ:
+                import warnings
+
+                had = ", ".join(f"{k}={mine.get(k, '(default)')}" for k in differ)
+                has = ", ".join(f"{k}={theirs.get(k, '(default)')}" for k in differ)
+                warnings.warn(
+                    f"{source} were developed on {self.env_id} with {had}; this env has {has}: "
+                    "the options may not fit its dynamics",
+                    UserWarning,
+                    stacklevel=2,
+                )
 
 
 def _primitive_count(env: gym.Env[Any, Any]) -> int:
@@ -712,3 +789,18 @@ def _primitive_count(env: gym.Env[Any, Any]) -> int:
             "discretise its actions first"
         )
     return int(space.n)
+
+
+def env_identity(env: gym.Env[Any, Any]) -> tuple[str | None, dict[str, Any] | None]:
+    """``(env.spec.id, env.spec.kwargs)`` as JSON values, or ``(None, None)`` without a spec.
+
+    Example:
+        >>> import gymnasium as gym
+        >>> env_identity(gym.make("FrozenLake-v1", is_slippery=False))
+        ('FrozenLake-v1', {'is_slippery': False, 'map_name': '4x4'})
+    """
+    spec = getattr(env, "spec", None)
+    if spec is None or not getattr(spec, "id", None):
+        return None, None
+    kwargs = json.loads(json.dumps(dict(spec.kwargs or {}), sort_keys=True, default=repr))
+    return str(spec.id), kwargs

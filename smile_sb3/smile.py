@@ -27,7 +27,13 @@ from smile_sb3.callbacks.development import (
 from smile_sb3.discovery import DiscoveryContext, get_subgoal_rule
 from smile_sb3.interest import get_local_interest, select_solver
 from smile_sb3.model import TransitionModel
-from smile_sb3.options import Option, OptionSet, OptionsFileError, atomic_write_bytes
+from smile_sb3.options import (
+    Option,
+    OptionSet,
+    OptionsFileError,
+    atomic_write_bytes,
+    env_identity,
+)
 from smile_sb3.skills.base import AcquiredSkill, AcquisitionSettings, SkillLearner, SkillTask
 from smile_sb3.skills.tabular import TabularSkillLearner
 from smile_sb3.spaces import PerState, StateIndexer
@@ -105,6 +111,9 @@ class IterationRecord:
     engines: dict[str, str] = field(default_factory=dict)
     """Where each phase ran: ``{"babbling": ..., "acquisition": ...}``, each ``"compiled"``
     (the numba engine) or ``"python"`` (the wrappers; see ``SMILe(engine=...)``)."""
+    warnings: list[str] = field(default_factory=list)
+    """Why the iteration's skill may be useless (also warned): an empty initiation set (it
+    can start nowhere), or a subgoal reached in none of the acquisition episodes."""
 
     # --- dense views over all n_states states (built on access; large for large spaces) ---
     def dense(self, name: str) -> np.ndarray:
@@ -416,7 +425,11 @@ class SMILe:
         self.skill_learner = learner
         self.checkpoint_dir = None if checkpoint_dir is None else Path(checkpoint_dir)
         self.options = OptionSet(
-            int(env.action_space.n), self.indexer.n_states, self.indexer.signature()
+            int(env.action_space.n),
+            self.indexer.n_states,
+            self.indexer.signature(),
+            env_id=env_identity(env)[0],
+            env_kwargs=env_identity(env)[1],
         )
         self.records: list[IterationRecord] = []
         self.run_info: dict[str, Any] = {}
@@ -742,6 +755,23 @@ class SMILe:
             record.steps["acquisition_reached"] = int(steps.get("reached", 0))
             record.initiation_size = int(option.initiation.sum())
             record.engines["acquisition"] = getattr(skill, "engine", "python")
+        useless = []
+        if not option.initiation.any():
+            useless.append("its initiation set is empty (it can start nowhere)")
+        if "reached" in steps and int(steps["reached"]) == 0:
+            useless.append(
+                f"its subgoal was reached in 0 of {int(steps.get('episodes', 0))} acquisition "
+                "episodes"
+            )
+        if useless:
+            message = (
+                f"SMILe: skill {len(self.options)} (subgoal {subgoal}) may be useless: "
+                f"{'; '.join(useless)}; it is kept (raise acquisition_episodes, or the babbling "
+                "budgets)"
+            )
+            warnings.warn(message, UserWarning, stacklevel=3)
+            if record is not None:
+                record.warnings.append(message)
         return option
 
     def _initiation_set(self, counts: np.ndarray, subgoal: int) -> np.ndarray:
@@ -946,7 +976,12 @@ class SMILe:
         options = OptionSet.from_bytes(opt_bytes, source=str(p))
         options.check_env(env, source=f"checkpoint {p}")
         agent.options = OptionSet(
-            options.n_primitive, options.n_states, agent.indexer.signature(), list(options)
+            options.n_primitive,
+            options.n_states,
+            agent.indexer.signature(),
+            list(options),
+            agent.options.env_id,
+            agent.options.env_kwargs,
         )
         agent.records = [IterationRecord.from_dict(r) for r in state["records"]]
         agent.run_info = dict(state.get("run") or {})

@@ -76,6 +76,9 @@ class StateIndexer:
     Args:
         space: the observation space.
         max_states: bound on the table of an integer Box (ignored for other spaces).
+        warn_states: an integer Box table that grows past this many states gives one
+            warning: each distinct array is a state (an image-like observation, e.g. a 7x7
+            egocentric view, gives thousands that babbling cannot visit often enough).
 
     Raises:
         TypeError: for any other space; the message names it and says what to do.
@@ -87,13 +90,16 @@ class StateIndexer:
         (12, 9, [2, 1])
     """
 
-    def __init__(self, space: spaces.Space[Any], max_states: int = 1_000_000) -> None:
+    def __init__(
+        self, space: spaces.Space[Any], max_states: int = 1_000_000, warn_states: int = 10_000
+    ) -> None:
         if not isinstance(space, spaces.Space):
             raise TypeError(
                 f"space must be a gymnasium.spaces.Space, got {type(space).__name__}: {space!r}"
             )
         self.space = space
         self.max_states = int(max_states)
+        self.warn_states = int(warn_states)
         self._kind: str
         self._table: dict[bytes, int] = {}
         self._rows: list[np.ndarray] = []
@@ -167,7 +173,29 @@ class StateIndexer:
             sid = len(self._rows)
             self._table[key] = sid
             self._rows.append(arr.copy())
+            if sid == self.warn_states:
+                self._warn_many_states()
         return sid
+
+    def _warn_many_states(self) -> None:
+        import warnings
+
+        shape = tuple(self.space.shape or ())
+        image = (
+            f"; observations of shape {shape} look like an image (e.g. MiniGrid's egocentric "
+            "view): give SMILe a compact state instead (smile_sb3.wrappers.MiniGridState for "
+            "MiniGrid, or a gymnasium.ObservationWrapper)"
+            if len(shape) >= 2
+            else ": discretise the observations more coarsely"
+        )
+        warnings.warn(
+            f"StateIndexer: the integer Box observations {self.space} have given more than "
+            f"{self.warn_states:,} distinct states, each array a state of its own; a tabular "
+            f"model needs each visited often, which small budgets cannot do{image} (or raise "
+            "warn_states)",
+            UserWarning,
+            stacklevel=3,
+        )
 
     def observation(self, state: int) -> Any:
         """Return the observation of state id ``state`` (inverse of :meth:`index`)."""

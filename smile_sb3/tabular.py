@@ -709,16 +709,27 @@ class OptionQLearning:
         self, lens: deque[int], rets: deque[float], drets: deque[float], t0: float, prim0: int
     ) -> None:
         dt = max(time.perf_counter() - t0, 1e-9)
-        lg = self.logger
-        lg.record("rollout/ep_len_mean", float(np.mean(lens)) if lens else 0.0)
-        lg.record("rollout/ep_rew_mean", float(np.mean(rets)) if rets else 0.0)
-        lg.record("rollout/ep_disc_rew_mean", float(np.mean(drets)) if drets else 0.0)
-        lg.record("time/episodes", self.num_episodes, exclude="tensorboard")
-        lg.record("time/total_timesteps", self.num_timesteps, exclude="tensorboard")
-        lg.record("time/primitive_steps", self.num_primitive_steps)
-        lg.record("time/primitive_steps_per_s", int((self.num_primitive_steps - prim0) / dt))
-        lg.record("train/exploration_rate", self.exploration_rate)
-        lg.record("train/learning_rate", self.learning_rate)
+        values: dict[str, float | int] = {
+            "rollout/ep_len_mean": float(np.mean(lens)) if lens else 0.0,
+            "rollout/ep_rew_mean": float(np.mean(rets)) if rets else 0.0,
+            "rollout/ep_disc_rew_mean": float(np.mean(drets)) if drets else 0.0,
+            "time/episodes": self.num_episodes,
+            "time/total_timesteps": self.num_timesteps,
+            "time/primitive_steps": self.num_primitive_steps,
+            "time/primitive_steps_per_s": int((self.num_primitive_steps - prim0) / dt),
+            "train/exploration_rate": self.exploration_rate,
+            "train/learning_rate": self.learning_rate,
+        }
+        if self._logger is None:
+            # no logger given nor TensorBoard: SB3's default one would only print at
+            # verbose >= 1, and importing it imports torch (1-2 s a process): print here
+            if self.verbose >= 1:
+                _print_log_table(values)
+            return
+        lg = self._logger
+        for key, value in values.items():
+            exclude = "tensorboard" if key in ("time/episodes", "time/total_timesteps") else None
+            lg.record(key, value, exclude=exclude)
         lg.dump(step=self.num_timesteps)
 
     # --- acting --------------------------------------------------------------------------
@@ -889,3 +900,23 @@ class OptionQLearning:
                 q = np.where(masks[states], q, -np.inf)
             policy[states] = np.argmax(q, axis=1)
         return policy
+
+
+def _print_log_table(values: dict[str, float | int]) -> None:
+    """Print ``values`` as SB3's stdout logger lays them out (a boxed table by section)."""
+    rows: list[tuple[str, str]] = []
+    section = None
+    for key, value in values.items():
+        head, _, tail = key.partition("/")
+        if head != section:
+            rows.append((f"{head}/", ""))
+            section = head
+        text = f"{value:<8.3g}" if isinstance(value, float) else str(value)
+        rows.append((f"    {tail}", text))
+    kw = max(len(k) for k, _ in rows)
+    vw = max(len(v) for _, v in rows)
+    line = "-" * (kw + vw + 7)
+    print(line)
+    for k, v in rows:
+        print(f"| {k:<{kw}} | {v:<{vw}} |")
+    print(line)

@@ -77,10 +77,12 @@ def test_train_warns_on_four_room_without_goal(capsys: pytest.CaptureFixture[str
     assert "warning" not in capsys.readouterr().err
 
 
-def test_readme_cli_table_shows_the_goal() -> None:
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
-    row = next(line for line in readme.splitlines() if line.startswith("| `smile-sb3 train"))
-    assert "--env-kwargs goal=103" in row
+def test_cli_page_shows_the_goal() -> None:
+    page = (Path(__file__).resolve().parents[1] / "docs" / "cli.md").read_text()
+    section = page.split("## `smile-sb3 train`", 1)[1].split("\n## ", 1)[0]
+    start = f"smile-sb3 train --algo smdp-dqn --env {FR}"
+    command = next(line for line in section.splitlines() if line.startswith(start))
+    assert "--env-kwargs goal=103" in command
 
 
 # --- item 5: Ctrl-C says the truth and keeps what it says -------------------------------------
@@ -321,14 +323,14 @@ def test_develop_tensorboard_runs_side_by_side(
 
 
 # --- item 12: records.json documented; one numbering and one panel per iteration ------------
-def test_readme_documents_every_records_json_key() -> None:
+def test_docs_document_every_records_json_key() -> None:
     import dataclasses
 
     from smile_sb3.smile import IterationRecord
 
-    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
-    section = readme.split("### `records.json`", 1)[1].split("\n## ", 1)[0]
-    for key in ["env", "seed", "config", "subgoals", "records"] + [
+    page = (Path(__file__).resolve().parents[1] / "docs" / "development.md").read_text()
+    section = page.split("## `records.json`", 1)[1].split("\n## ", 1)[0]
+    for key in ["env", "env_kwargs", "seed", "config", "subgoals", "records"] + [
         f.name for f in dataclasses.fields(IterationRecord)
     ]:
         assert f"`{key}`" in section, key
@@ -353,9 +355,11 @@ def test_interest_map_has_one_panel_per_iteration(tmp_path: Path) -> None:
 
 # --- item 13: reproduce four-room --seeds 1 develops 1 SMILe run, and says so -----------------
 def test_density_runs_default_to_the_seeds(
-    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
     from smile_sb3.experiments import four_room
+
+    monkeypatch.chdir(tmp_path)  # the default --out runs/four_room: not in the checkout
 
     seen: list[four_room.FourRoomConfig] = []
 

@@ -74,7 +74,7 @@ def test_the_tables_that_exist_are_rendered() -> None:
     # every registered renderer is used somewhere (no dead table)
     assert set(rd.RENDERERS) <= specs
     readme = {r.spec for r in rd.find_regions((ROOT / "README.md").read_text())}
-    assert {"four_room.table1", "sweep.evaluation", "compare.table"} <= readme
+    assert readme == {"four_room.table1"}  # the README's one results table
 
 
 def test_check_command_passes_on_the_checkout(capsys: pytest.CaptureFixture[str]) -> None:

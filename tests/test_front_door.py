@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import pytest
@@ -209,3 +210,289 @@ def test_options_file_not_found_message(
     rc = main(["train", "--algo", "q", "--env", FL, "--options", given, "--timesteps", "5"])
     assert rc == 2
     assert _one_line_error(capsys.readouterr().err).count("nosuchfile.zip") == 1
+
+
+# --- 8: an options file records its env, and refuses another one ------------------------------
+def _small_options(env_id: str, **kwargs: object) -> object:
+    import gymnasium as gym
+
+    from smile_sb3 import SMILe
+
+    agent = SMILe(gym.make(env_id, **kwargs), seed=0, babbling_episodes=2,
+                  acquisition_episodes=5, engine="python")
+    return agent.develop(1)
+
+
+def test_options_file_records_its_env_and_refuses_another(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import zipfile
+
+    import gymnasium as gym
+
+    from smile_sb3 import OptionSet, OptionsFileError
+
+    path = _small_options("CliffWalking-v1").save(tmp_path / "cliff")
+    manifest = json.loads(zipfile.ZipFile(path).read("manifest.json"))
+    assert manifest["env"] == {"id": "CliffWalking-v1", "kwargs": {}}
+    lake = gym.make("FrozenLake-v1", desc=["SFFFFFFF"] * 5 + ["FFFFFFFG"])  # 6x8: the same spaces
+    with pytest.raises(OptionsFileError, match="developed on CliffWalking-v1; this env is "
+                       "FrozenLake-v1"):
+        OptionSet.load(path, lake)
+    assert len(OptionSet.load(path, lake, match_env_id=False)) == 1
+    assert OptionSet.load(path, gym.make("CliffWalking-v1")).env_id == "CliffWalking-v1"
+    rc = main(["train", "--algo", "q", "--env", "FrozenLake-v1", "--env-kwargs",
+               "desc=['SFFFFFFF','FFFFFFFF','FFFFFFFF','FFFFFFFF','FFFFFFFF','FFFFFFFG']",
+               "--options", str(path), "--timesteps", "5", "--no-progress"])
+    assert rc == 2
+    assert "developed on CliffWalking-v1" in _one_line_error(capsys.readouterr().err)
+
+
+def test_options_warn_on_other_env_kwargs_but_not_on_the_task(tmp_path: Path) -> None:
+    import warnings
+
+    import gymnasium as gym
+
+    from smile_sb3 import OptionSet
+
+    path = _small_options("FrozenLake-v1", is_slippery=False).save(tmp_path / "lake")
+    with pytest.warns(UserWarning, match=r"with is_slippery=False; this env has "
+                      r"is_slippery=\(default\)"):
+        OptionSet.load(path, gym.make("FrozenLake-v1"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        OptionSet.load(path, gym.make("FrozenLake-v1", is_slippery=False))
+        four = _small_options("smile_sb3/FourRoom-v0").save(tmp_path / "four")
+        OptionSet.load(four, gym.make("smile_sb3/FourRoom-v0", goal=103))  # goal: the task
+
+
+# --- 13: a useless skill is warned, recorded, and said by develop -----------------------------
+def test_smile_warns_and_records_a_subgoal_never_reached() -> None:
+    import gymnasium as gym
+
+    from smile_sb3 import SMILe
+
+    agent = SMILe(gym.make("smile_sb3/FourRoom-v0"), seed=0, babbling_episodes=3,
+                  acquisition_episodes=2, acquisition_episode_steps=1, engine="python")
+    with pytest.warns(UserWarning, match=r"skill 0 \(subgoal \d+\) may be useless: .*its subgoal "
+                      r"was reached in 0 of 2 acquisition episodes"):
+        agent.develop(1)
+    assert agent.records[0].steps["acquisition_reached"] == 0
+    assert "reached in 0 of 2" in agent.records[0].warnings[0]
+    assert agent.get_config()["acquisition_episodes"] == 2
+
+
+def test_develop_says_a_skill_with_an_empty_initiation_set(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import numpy as np
+
+    from smile_sb3.smile import SMILe
+
+    monkeypatch.setattr(SMILe, "_initiation_set",
+                        lambda self, counts, subgoal: np.zeros(counts.shape, dtype=bool))
+    out = tmp_path / "empty"
+    assert _develop(out, "--env", FL, "--skills", "1") == 0
+    captured = capsys.readouterr()
+    assert "smile-sb3: warning: SMILe: skill 0" in captured.err
+    assert "initiation set is empty" in captured.err
+    assert "1 of them may be useless" in captured.out
+    record = json.loads((out / "records.json").read_text())["records"][0]
+    assert "initiation set is empty" in record["warnings"][0]
+
+
+# --- 14: image-like integer Box observations are warned about ---------------------------------
+def test_state_indexer_warns_on_image_like_box() -> None:
+    import warnings
+
+    import numpy as np
+    from gymnasium import spaces
+
+    from smile_sb3.spaces import StateIndexer
+
+    view = spaces.Box(0, 10, shape=(7, 7, 3), dtype=np.uint8)  # MiniGrid's egocentric view
+    rng = np.random.default_rng(0)
+    ix = StateIndexer(view)
+    with pytest.warns(UserWarning, match=r"more than 10,000 distinct states.*look like an image"
+                      r".*MiniGridState") as caught:
+        for _ in range(10_050):
+            ix.index(rng.integers(0, 11, size=(7, 7, 3)))
+    assert len([w for w in caught if "StateIndexer" in str(w.message)]) == 1  # once
+    small = StateIndexer(spaces.Box(0, 3, shape=(2,), dtype=np.int64), warn_states=20)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for v in range(16):
+            small.index(np.array([v // 4, v % 4]))  # 16 states: below the bound, silent
+
+
+# --- 15: the tests leave no runs/ folder behind --------------------------------------------------
+def test_interrupted_reproduce_leaves_no_default_out_behind(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from smile_sb3.experiments import four_room
+
+    def interrupted(cfg: object) -> dict[str, object]:
+        raise KeyboardInterrupt
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(four_room, "run", interrupted)
+    assert main(["reproduce", "four-room", "--seeds", "1", "--goals", "7"]) == 130
+    assert not (tmp_path / "runs").exists()  # the default --out runs/four_room was removed
+
+
+# --- 16: learning a tabular task does not import torch ---------------------------------------
+def test_tabular_learning_does_not_import_torch() -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, gymnasium as gym\n"
+        "from smile_sb3 import SMILe, OptionsWrapper, OptionQLearning\n"
+        "options = SMILe(gym.make('FrozenLake-v1'), seed=0, babbling_episodes=2,\n"
+        "                acquisition_episodes=5, engine='python').develop(1)\n"
+        "model = OptionQLearning(OptionsWrapper(gym.make('FrozenLake-v1'), options), seed=0)\n"
+        "model.learn(3000, log_interval=10)\n"
+        "assert model.num_episodes > 10\n"
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in ('torch',\n"
+        "      'stable_baselines3')))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "[]"
+
+
+# --- 17: zip members are bounded in size and number -------------------------------------------
+def _zip_with(path: Path, members: dict[str, bytes]) -> Path:
+    import zipfile
+
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as zf:
+        for name, data in members.items():
+            zf.writestr(name, data)
+    return path
+
+
+def test_options_file_inflating_past_the_limit_is_refused(tmp_path: Path) -> None:
+    import zipfile
+
+    from smile_sb3 import OptionSet, OptionsFileError
+
+    bomb = tmp_path / "bomb.zip"
+    with zipfile.ZipFile(bomb, "w", zipfile.ZIP_DEFLATED) as zf:  # 300 MiB of spaces, ~0.3 MB
+        with zf.open("manifest.json", "w", force_zip64=True) as fh:
+            chunk = b" " * 2**20
+            for _ in range(300):
+                fh.write(chunk)
+    assert bomb.stat().st_size < 2 * 2**20
+    with pytest.raises(OptionsFileError) as info:
+        OptionSet.load(bomb, None)
+    message = str(info.value)
+    assert "\n" not in message
+    assert "member manifest.json inflates to 314,572,800 bytes (the limit is 268,435,456)" in (
+        message
+    )
+
+
+@pytest.mark.parametrize("kind", ["options", "checkpoint", "tabular model"])
+def test_zip_members_bounded_in_every_file_kind(
+    kind: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import gymnasium as gym
+
+    from smile_sb3 import OptionQLearning, OptionSet, OptionsFileError, SMILe
+    from smile_sb3 import options as options_module
+
+    monkeypatch.setattr(options_module, "ZIP_MAX_MEMBER_BYTES", 2**20)
+    monkeypatch.setattr(options_module, "ZIP_MAX_MEMBERS", 50)
+    member = {"options": "manifest.json", "checkpoint": "state.json",
+              "tabular model": "data.json"}[kind]
+
+    def read(path: Path) -> object:
+        if kind == "options":
+            return OptionSet.load(path, None)
+        if kind == "checkpoint":
+            return SMILe.resume(path, gym.make(FL))
+        return OptionQLearning.load(path, gym.make(FL))
+
+    big = _zip_with(tmp_path / "big.zip", {member: b"[" + b" " * (2**20 + 10)})
+    with pytest.raises(OptionsFileError, match=f"member {member} inflates to 1,048,587 bytes "
+                       r"\(the limit is 1,048,576\)"):
+        read(big)
+    many = _zip_with(tmp_path / "many.zip", {f"m{i}": b"" for i in range(51)} | {member: b"{}"})
+    with pytest.raises(OptionsFileError, match=r"holds 52 members \(the limit is 50\)"):
+        read(many)
+
+
+# --- 6 and 9: the engine and SB3 examples of README.md and the docs, run as written -----------
+ROOT = Path(__file__).resolve().parents[1]
+_BLOCK = re.compile(r"^```python[^\n]*\n(.*?)^```", re.S | re.M)
+
+
+def _python_blocks(needle: str) -> list[tuple[str, str]]:
+    """``(page, code)`` of every python block of README.md and docs/ that contains ``needle``."""
+    pages = [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]
+    return [
+        (page.relative_to(ROOT).as_posix(), code)
+        for page in pages
+        for code in _BLOCK.findall(page.read_text())
+        if needle in code and not code.startswith("# excerpt")
+    ]
+
+
+@pytest.fixture(scope="module")
+def main_job_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A folder where the main job (``smile-sb3 develop``, its defaults) has run."""
+    import os
+
+    folder = tmp_path_factory.mktemp("main_job")
+    cwd = os.getcwd()
+    os.chdir(folder)
+    try:
+        assert main(["develop", "--no-progress"]) == 0
+    finally:
+        os.chdir(cwd)
+    return folder
+
+
+def test_engine_examples_learn_the_task(
+    main_job_folder: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    examples = _python_blocks("CompiledQLearning(")
+    assert examples
+    monkeypatch.chdir(main_job_folder)
+    for page, code in examples:
+        namespace: dict[str, object] = {}
+        exec(compile(code, page, "exec"), namespace)
+        model = next(v for v in namespace.values() if type(v).__name__ == "CompiledQLearning")
+        lengths = list(model.episode_lengths)  # type: ignore[attr-defined]
+        cap = model.step_cap  # type: ignore[attr-defined]
+        at_cap = sum(n >= cap for n in lengths)
+        assert at_cap <= len(lengths) // 10, f"{page}: {at_cap} of {len(lengths)} at the cap"
+        assert max(lengths[-10:]) < cap, page
+
+
+def test_sb3_examples_are_self_contained_and_log_option_scalars(
+    main_job_folder: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import shutil
+
+    import torch as th
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    examples = _python_blocks("SMDPDQN(")
+    assert examples
+    threads = th.get_num_threads()
+    th.set_num_threads(1)
+    try:
+        for i, (page, code) in enumerate(examples):
+            folder = tmp_path / str(i)
+            shutil.copytree(main_job_folder / "runs", folder / "runs")
+            monkeypatch.chdir(folder)
+            small = re.sub(r"\b20_000\b", "300", code)
+            exec(compile(small, page, "exec"), {})  # a fresh namespace: its own imports
+            runs = sorted((folder / "runs/tb").glob("SMDPDQN_*"))
+            assert runs, page
+            events = EventAccumulator(str(runs[0])).Reload()
+            assert any(t.startswith("options/") for t in events.Tags()["scalars"]), page
+    finally:
+        th.set_num_threads(threads)

@@ -27,8 +27,31 @@ def readme_blocks(language: str) -> list[str]:
 
 
 def test_readme_has_python_and_bash_blocks() -> None:
-    assert len(readme_blocks("python")) >= 2
+    assert len(readme_blocks("python")) >= 1
     assert any("smile-sb3 develop" in b for b in readme_blocks("bash"))
+
+
+def test_readme_is_a_front_door() -> None:
+    """At most about 150 lines: install, the main job, the tests, a quickstart, one table."""
+    text = README.read_text()
+    assert len(text.splitlines()) <= 155
+    headings = [line for line in text.splitlines() if line.startswith("## ")]
+    for needed in ("## Install", "## The main job", "## The tests", "## Quickstart",
+                   "## Use the options with SB3", "## Development"):
+        assert needed in headings, needed
+    assert len(readme_blocks("python")[0].strip().splitlines()) <= 15  # the quickstart
+    assert text.count("<!-- results:") == 1  # one results table, rendered from its files
+    assert "benchmarks/results/four_room/fig3_subgoal_density.png" in text  # a committed figure
+
+
+def test_readme_main_job_needs_no_extra_and_ci_runs_its_test_command() -> None:
+    bash = [line for b in readme_blocks("bash") for line in b.splitlines()]
+    setup = next(line for line in bash if line.endswith("smile-sb3 develop"))
+    # torch's CPU wheel first, then the package without extras, then the main job
+    assert setup == "pip install torch==2.13.0 && pip install -e . && smile-sb3 develop"
+    assert "python -m pytest -n 2" in bash
+    ci = (README.parent / ".ci" / "run").read_text().splitlines()
+    assert "python -m pytest -n 2" in ci  # .ci/run runs the README's test command
 
 
 def test_readme_python_blocks_run_in_order(
@@ -51,9 +74,9 @@ def test_readme_python_blocks_run_in_order(
     for i, block in enumerate(readme_blocks("python")):
         code = re.sub(r"\b20_000\b", SMALL_BUDGET, block)
         exec(compile(code, f"README.md python block {i + 1}", "exec"), namespace)
-    # The files the blocks say they write.
+    # The files the blocks say they write (the SB3 example is docs/sb3.md's, run by
+    # tests/test_docs_pages.py and tests/test_front_door.py).
     assert (tmp_path / "runs/frozenlake/options.zip").is_file()
-    # tb_log_name="SMDPDQN" with tensorboard_log="runs/tb": SB3's run folder SMDPDQN_1.
-    runs = sorted(p.name for p in (tmp_path / "runs/tb").iterdir())
-    assert runs == ["SMDPDQN_1"]
-    assert any((tmp_path / "runs/tb/SMDPDQN_1").iterdir())
+    task = namespace["task"]
+    assert task.action_space.n == 4 + len(namespace["options"])  # type: ignore[attr-defined]
+    assert namespace["model"].num_timesteps == int(SMALL_BUDGET)  # type: ignore[attr-defined]
