@@ -722,12 +722,13 @@ class OptionSet:
     ) -> None:
         """Raise :class:`OptionsFileError` unless these options fit ``env``.
 
-        The spaces must fit (primitive actions, states, the observation indexer); then, where both
-        the options and ``env`` know their env id (``env.spec.id``), the ids must be equal
+        The spaces must fit (primitive actions, states, the observation indexer); then, where
+        both the options and ``env`` know their env id (``env.spec.id``), the ids must be equal
         unless ``match_env_id=False``: CliffWalking's options would fit a 6x8 FrozenLake map's
-        spaces, not its dynamics. ``gym.make`` arguments that differ give a warning, except
-        those the env lists in its ``task_kwargs`` (Four-Room's ``goal``: options developed
-        without a goal are made for worlds with one).
+        spaces, not its dynamics. A ``gym.make`` argument the options were developed with that
+        ``env`` lacks or sets otherwise gives a warning, except those the env lists in its
+        ``task_kwargs`` (Four-Room's ``goal``); an argument only ``env`` has (a goal added to a
+        world developed without one) does not.
 
         Example:
             >>> import gymnasium as gym
