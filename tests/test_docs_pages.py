@@ -14,7 +14,7 @@ have. Then the page's fenced blocks run in order, in one namespace:
 
 The only changes are the budgets: SMILe's episode defaults are made small
 (:data:`SMALL_SMILE`, through the constructor's defaults, so a block that does not pass them
-gets them), every ``20_000`` in Python and every ``--timesteps N`` becomes
+gets them), every ``N_000`` in Python (``20_000``, ``5_000``) and every ``--timesteps N`` becomes
 :data:`SMALL_BUDGET`.
 """
 
@@ -116,7 +116,7 @@ def test_page_code_runs(
         elif lang == "python" and code.startswith("# excerpt"):
             continue
         elif lang == "python":
-            code = re.sub(r"\b20_000\b", SMALL_BUDGET, code)
+            code = re.sub(r"\b\d+_000\b", SMALL_BUDGET, code)
             exec(compile(code, f"{page.name} block {i + 1}", "exec"), namespace)
         elif lang == "bash":
             for line in _commands(code):

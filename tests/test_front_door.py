@@ -485,10 +485,12 @@ def test_sb3_examples_are_self_contained_and_log_option_scalars(
     th.set_num_threads(1)
     try:
         for i, (page, code) in enumerate(examples):
+            budgets = [int(n.replace("_", "")) for n in re.findall(r"learn\((\d[\d_]*)", code)]
+            assert budgets and max(budgets) <= 5_000, f"{page}: budgets {budgets}"  # < 1 CPU min
             folder = tmp_path / str(i)
             shutil.copytree(main_job_folder / "runs", folder / "runs")
             monkeypatch.chdir(folder)
-            small = re.sub(r"\b20_000\b", "300", code)
+            small = re.sub(r"\b\d+_000\b", "300", code)  # the budgets, as test_docs_pages
             exec(compile(small, page, "exec"), {})  # a fresh namespace: its own imports
             runs = sorted((folder / "runs/tb").glob("SMDPDQN_*"))
             assert runs, page
