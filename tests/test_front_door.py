@@ -498,3 +498,42 @@ def test_sb3_examples_are_self_contained_and_log_option_scalars(
             assert any(t.startswith("options/") for t in events.Tags()["scalars"]), page
     finally:
         th.set_num_threads(threads)
+
+
+# --- the install split: `pip install -e .` is enough for the main job -------------------------
+def test_extras_are_split_and_dev_holds_the_optional_parts() -> None:
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        tomllib = pytest.importorskip("tomli")
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    extras = project["optional-dependencies"]
+    assert {"minigrid", "zoo", "ray", "docs", "dev"} <= set(extras)
+    core = " ".join(project["dependencies"])
+    for name in ("gymnasium", "stable-baselines3", "sb3-contrib", "torch", "numba"):
+        assert name in core, name  # SB3 (and torch) are core: no [sb3] extra
+    for optional in ("minigrid", "rl-zoo3", "ray", "mkdocs", "pytest", "mypy"):
+        assert optional not in core, optional
+    assert "smile-sb3[minigrid,zoo,ray]" in extras["dev"]
+
+
+def test_main_job_runs_without_the_extras(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "class Block:\n"
+        "    def find_spec(self, name, path=None, target=None):\n"
+        "        if name.split('.')[0] in ('minigrid', 'rl_zoo3', 'ray', 'pytest', 'mkdocs'):\n"
+        "            raise ModuleNotFoundError(f'No module named {name!r} (blocked)')\n"
+        "sys.meta_path.insert(0, Block())\n"
+        "from smile_sb3.cli import main\n"
+        "sys.exit(main(['develop', '--skills', '1', '--babbling-episodes', '2',\n"
+        "               '--acquisition-episodes', '5', '--no-progress']))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "runs/develop/options.zip").is_file()
