@@ -766,8 +766,9 @@ class OptionSet:
                 )
             task = set(getattr(env.unwrapped, "task_kwargs", ()))
             mine, theirs = self.env_kwargs or {}, env_kwargs or {}
+            # an argument only the task env has (a goal added) sets the task, not the dynamics
             differ = sorted(
-                k for k in set(mine) | set(theirs) if k not in task and mine.get(k) != theirs.get(k)
+                k for k in mine if k not in task and (k not in theirs or mine[k] != theirs[k])
             )
             if differ:
                 import warnings

@@ -264,6 +264,9 @@ def test_options_warn_on_other_env_kwargs_but_not_on_the_task(tmp_path: Path) ->
         OptionSet.load(path, gym.make("FrozenLake-v1", is_slippery=False))
         four = _small_options("smile_sb3/FourRoom-v0").save(tmp_path / "four")
         OptionSet.load(four, gym.make("smile_sb3/FourRoom-v0", goal=103))  # goal: the task
+        # an env of one's own without task_kwargs: an argument only the task env has is the task
+        lake = _small_options("FrozenLake-v1").save(tmp_path / "plain")
+        OptionSet.load(lake, gym.make("FrozenLake-v1", is_slippery=False))
 
 
 # --- 13: a useless skill is warned, recorded, and said by develop -----------------------------
