@@ -20,6 +20,7 @@ import numpy as np
 from smile_sb3.spaces import PerState, StateIndexer
 
 __all__ = [
+    "BoundedZip",
     "Option",
     "OptionSet",
     "OptionsFileError",
@@ -91,6 +92,102 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+ZIP_MAX_MEMBERS = 4096
+"""Most members a zip file this package reads (options, checkpoints, tabular models) may hold."""
+ZIP_MAX_MEMBER_BYTES = 256 * 2**20
+"""Largest inflated size of one member (256 MiB): bounded before reading, and while reading."""
+ZIP_MAX_TOTAL_BYTES = 2**30
+"""Largest inflated size of all members together (1 GiB)."""
+
+
+class BoundedZip:
+    """A ``zipfile.ZipFile`` for reading whose members are bounded in number and size.
+
+    The zip directory's sizes are checked on opening (:data:`ZIP_MAX_MEMBERS`,
+    :data:`ZIP_MAX_MEMBER_BYTES`, :data:`ZIP_MAX_TOTAL_BYTES`) and each member is read at most
+    to its declared size plus one byte, so a file that inflates to gigabytes (a zip bomb, or a
+    directory that lies) is refused with one line, an :class:`OptionsFileError`, before any
+    large allocation. Other errors are ``zipfile.BadZipFile`` & co., as ``zipfile`` raises them.
+
+    Example:
+        >>> buf = io.BytesIO()
+        >>> with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
+        ...     zf.writestr("big.json", b" " * 1000)
+        >>> with BoundedZip(io.BytesIO(buf.getvalue()), "f.zip", max_member_bytes=999) as zf:
+        ...     pass  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        smile_sb3.options.OptionsFileError: f.zip: member big.json inflates to 1,000 bytes ...
+    """
+
+    def __init__(
+        self,
+        file: str | os.PathLike[str] | io.BytesIO,
+        source: str,
+        *,
+        max_members: int | None = None,
+        max_member_bytes: int | None = None,
+        max_total_bytes: int | None = None,
+    ) -> None:
+        self.source = source
+        self.max_member_bytes = (
+            ZIP_MAX_MEMBER_BYTES if max_member_bytes is None else max_member_bytes
+        )
+        max_members = ZIP_MAX_MEMBERS if max_members is None else max_members
+        max_total = ZIP_MAX_TOTAL_BYTES if max_total_bytes is None else max_total_bytes
+        self.zf = zipfile.ZipFile(file)
+        try:
+            infos = self.zf.infolist()
+            if len(infos) > max_members:
+                raise self._refuse(f"holds {len(infos):,} members (the limit is {max_members:,})")
+            for info in infos:
+                if info.file_size > self.max_member_bytes:
+                    raise self._refuse(
+                        f"member {info.filename} inflates to {info.file_size:,} bytes (the "
+                        f"limit is {self.max_member_bytes:,})"
+                    )
+            total = sum(info.file_size for info in infos)
+            if total > max_total:
+                raise self._refuse(
+                    f"inflates to {total:,} bytes in all (the limit is {max_total:,})"
+                )
+        except BaseException:
+            self.zf.close()
+            raise
+
+    def _refuse(self, what: str) -> OptionsFileError:
+        return OptionsFileError(
+            f"{self.source}: {what}: not a file smile-sb3 wrote; refusing to read it"
+        )
+
+    def __enter__(self) -> BoundedZip:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.zf.close()
+
+    def namelist(self) -> list[str]:
+        return self.zf.namelist()
+
+    def read(self, name: str) -> bytes:
+        """The member ``name``, read to at most its declared size (CRC checked at its end)."""
+        info = self.zf.getinfo(name)
+        with self.zf.open(info) as fh:
+            data = fh.read(min(info.file_size, self.max_member_bytes) + 1)
+        if len(data) > info.file_size:  # pragma: no cover - zipfile itself stops there
+            raise self._refuse(f"member {name} inflates past its declared {info.file_size:,} bytes")
+        return data
+
+    def testzip(self) -> str | None:
+        """The first member whose CRC does not match, or ``None`` (each read bounded)."""
+        for name in self.zf.namelist():
+            try:
+                self.read(name)
+            except zipfile.BadZipFile:
+                return name
+        return None
 
 
 def _npy_bytes(arr: np.ndarray) -> bytes:
@@ -378,6 +475,9 @@ class OptionSet:
         n_states: number of states of the env's :class:`~smile_sb3.spaces.StateIndexer`.
         indexer: the indexer's :meth:`~smile_sb3.spaces.StateIndexer.signature`, checked on load.
         options: initial options, added in order.
+        env_id: the id of the env the options were developed on (``env.spec.id``; ``None``:
+            unknown), stored in the file and checked by :meth:`check_env`.
+        env_kwargs: that env's ``gym.make`` arguments (``env.spec.kwargs``), stored likewise.
 
     Example:
         >>> import numpy as np
@@ -393,12 +493,16 @@ class OptionSet:
         n_states: int,
         indexer: dict[str, Any] | None = None,
         options: Sequence[Option] = (),
+        env_id: str | None = None,
+        env_kwargs: dict[str, Any] | None = None,
     ) -> None:
         if int(n_primitive) < 1:
             raise ValueError(f"n_primitive must be >= 1, got {n_primitive}")
         self.n_primitive = int(n_primitive)
         self.n_states = int(n_states)
         self.indexer = dict(indexer) if indexer is not None else None
+        self.env_id = env_id
+        self.env_kwargs = None if env_kwargs is None else dict(env_kwargs)
         self._options: list[Option] = []
         for o in options:
             self.add(o)
@@ -408,7 +512,8 @@ class OptionSet:
         """An (empty by default) option set matching ``env``'s spaces."""
         n_prim = _primitive_count(env)
         ix = StateIndexer(env.observation_space)
-        return cls(n_prim, ix.n_states, ix.signature(), options)
+        env_id, env_kwargs = env_identity(env)
+        return cls(n_prim, ix.n_states, ix.signature(), options, env_id, env_kwargs)
 
     def add(self, option: Option) -> None:
         """Append ``option``; its policy must choose among the actions that exist now."""
@@ -460,7 +565,14 @@ class OptionSet:
 
     def prefix(self, k: int) -> OptionSet:
         """The option set ``O^k`` made of the first ``k`` options."""
-        return OptionSet(self.n_primitive, self.n_states, self.indexer, self._options[:k])
+        return OptionSet(
+            self.n_primitive,
+            self.n_states,
+            self.indexer,
+            self._options[:k],
+            self.env_id,
+            self.env_kwargs,
+        )
 
     # --- file format ---------------------------------------------------------------------
     def to_bytes(self) -> bytes:
@@ -486,6 +598,8 @@ class OptionSet:
             "indexer": self.indexer,
             "options": entries,
         }
+        if self.env_id is not None:
+            manifest["env"] = {"id": self.env_id, "kwargs": self.env_kwargs or {}}
         buf = io.BytesIO()
         with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
             for name, data in [
@@ -506,7 +620,7 @@ class OptionSet:
     def from_bytes(cls, data: bytes, source: str = "<bytes>") -> OptionSet:
         """Parse the zip format; raise :class:`OptionsFileError` if it is not a valid file."""
         try:
-            with zipfile.ZipFile(io.BytesIO(data)) as zf:
+            with BoundedZip(io.BytesIO(data), source) as zf:
                 bad = zf.testzip()
                 if bad is not None:
                     raise OptionsFileError(f"{source}: member {bad} is corrupt (CRC mismatch)")
@@ -542,7 +656,15 @@ class OptionSet:
                             np.load(io.BytesIO(blobs["termination.npy"]), allow_pickle=False)
                         )
                     opts.append(opt)
-                return cls(manifest["n_primitive"], manifest["n_states"], manifest["indexer"], opts)
+                made_on = manifest.get("env") or {}
+                return cls(
+                    manifest["n_primitive"],
+                    manifest["n_states"],
+                    manifest["indexer"],
+                    opts,
+                    made_on.get("id"),
+                    made_on.get("kwargs"),
+                )
         except OptionsFileError:
             raise
         except (
@@ -560,31 +682,63 @@ class OptionSet:
             ) from exc
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str], env: gym.Env[Any, Any] | None) -> OptionSet:
-        """Read an options file and check it against ``env``.
+    def load(
+        cls,
+        path: str | os.PathLike[str],
+        env: gym.Env[Any, Any] | None,
+        *,
+        match_env_id: bool = True,
+    ) -> OptionSet:
+        """Read an options file and check it against ``env`` (see :meth:`check_env`).
 
         Args:
             path: the file (``"x"`` also finds ``"x.zip"``).
             env: the (primitive-action) env the options are for; ``None`` skips the check.
+            match_env_id: refuse an env whose id differs from the one the options were
+                developed on (``False``: use them anyway, where the spaces fit).
 
         Raises:
             FileNotFoundError: no such file, or ``path`` is a folder.
-            OptionsFileError: corrupt, truncated, another version, or made for another env
-                (different state or action counts, or observation space).
+            OptionsFileError: corrupt, truncated, too large, another version, or made for
+                another env (another env id, different state or action counts, or
+                observation space).
         """
         p = resolve_path(path, for_writing=False)
         if not p.exists():
-            raise FileNotFoundError(f"options file not found: {path} (nor {p})")
+            tried = f"{path}" if str(p) == str(path) else f"{path} (nor {p})"
+            raise FileNotFoundError(
+                f"options file not found: {tried}; smile-sb3 develop writes one (OUT/options.zip)"
+            )
         if p.is_dir():
             hint = f": pass {p / 'options.zip'}" if (p / "options.zip").is_file() else ""
             raise FileNotFoundError(f"{path} is a folder, not an options file{hint}")
         out = cls.from_bytes(p.read_bytes(), source=str(p))
         if env is not None:
-            out.check_env(env, source=str(p))
+            out.check_env(env, source=str(p), match_env_id=match_env_id)
         return out
 
-    def check_env(self, env: gym.Env[Any, Any], source: str = "options") -> None:
-        """Raise :class:`OptionsFileError` unless these options fit ``env``."""
+    def check_env(
+        self, env: gym.Env[Any, Any], source: str = "options", *, match_env_id: bool = True
+    ) -> None:
+        """Raise :class:`OptionsFileError` unless these options fit ``env``.
+
+        The spaces must fit (primitive actions, states, the observation indexer); then, where
+        both the options and ``env`` know their env id (``env.spec.id``), the ids must be equal
+        unless ``match_env_id=False``: CliffWalking's options would fit a 6x8 FrozenLake map's
+        spaces, not its dynamics. A ``gym.make`` argument the options were developed with that
+        ``env`` lacks or sets otherwise gives a warning, except those the env lists in its
+        ``task_kwargs`` (Four-Room's ``goal``); an argument only ``env`` has (a goal added to a
+        world developed without one) does not.
+
+        Example:
+            >>> import gymnasium as gym
+            >>> options = OptionSet.for_env(gym.make("CliffWalking-v1"))
+            >>> lake = gym.make("FrozenLake-v1", desc=["SFFFFFFF"] * 5 + ["FFFFFFFG"])
+            >>> options.check_env(lake)  # doctest: +ELLIPSIS
+            Traceback (most recent call last):
+            ...
+            smile_sb3.options.OptionsFileError: options were developed on CliffWalking-v1; ...
+        """
         n_prim = _primitive_count(env)
         if n_prim != self.n_primitive:
             raise OptionsFileError(
@@ -602,6 +756,31 @@ class OptionSet:
             raise OptionsFileError(
                 f"{source} have {self.n_states} states; this env has {ix.n_states}"
             )
+        env_id, env_kwargs = env_identity(env)
+        if match_env_id and self.env_id is not None and env_id is not None:
+            if env_id != self.env_id:
+                raise OptionsFileError(
+                    f"{source} were developed on {self.env_id}; this env is {env_id} (the spaces "
+                    "fit, the dynamics need not): load them with the env they were developed "
+                    "on, or pass match_env_id=False to use them anyway"
+                )
+            task = set(getattr(env.unwrapped, "task_kwargs", ()))
+            mine, theirs = self.env_kwargs or {}, env_kwargs or {}
+            # an argument only the task env has (a goal added) sets the task, not the dynamics
+            differ = sorted(
+                k for k in mine if k not in task and (k not in theirs or mine[k] != theirs[k])
+            )
+            if differ:
+                import warnings
+
+                had = ", ".join(f"{k}={mine.get(k, '(default)')}" for k in differ)
+                has = ", ".join(f"{k}={theirs.get(k, '(default)')}" for k in differ)
+                warnings.warn(
+                    f"{source} were developed on {self.env_id} with {had}; this env has {has}: "
+                    "the options may not fit its dynamics",
+                    UserWarning,
+                    stacklevel=2,
+                )
 
 
 def _primitive_count(env: gym.Env[Any, Any]) -> int:
@@ -612,3 +791,18 @@ def _primitive_count(env: gym.Env[Any, Any]) -> int:
             "discretise its actions first"
         )
     return int(space.n)
+
+
+def env_identity(env: gym.Env[Any, Any]) -> tuple[str | None, dict[str, Any] | None]:
+    """``(env.spec.id, env.spec.kwargs)`` as JSON values, or ``(None, None)`` without a spec.
+
+    Example:
+        >>> import gymnasium as gym
+        >>> env_identity(gym.make("FrozenLake-v1", is_slippery=False))
+        ('FrozenLake-v1', {'is_slippery': False, 'map_name': '4x4'})
+    """
+    spec = getattr(env, "spec", None)
+    if spec is None or not getattr(spec, "id", None):
+        return None, None
+    kwargs = json.loads(json.dumps(dict(spec.kwargs or {}), sort_keys=True, default=repr))
+    return str(spec.id), kwargs

@@ -27,7 +27,13 @@ from smile_sb3.callbacks.development import (
 from smile_sb3.discovery import DiscoveryContext, get_subgoal_rule
 from smile_sb3.interest import get_local_interest, select_solver
 from smile_sb3.model import TransitionModel
-from smile_sb3.options import Option, OptionSet, OptionsFileError, atomic_write_bytes
+from smile_sb3.options import (
+    Option,
+    OptionSet,
+    OptionsFileError,
+    atomic_write_bytes,
+    env_identity,
+)
 from smile_sb3.skills.base import AcquiredSkill, AcquisitionSettings, SkillLearner, SkillTask
 from smile_sb3.skills.tabular import TabularSkillLearner
 from smile_sb3.spaces import PerState, StateIndexer
@@ -36,7 +42,14 @@ from smile_sb3.wrappers.options_wrapper import OptionsWrapper
 if TYPE_CHECKING:  # the engine (numba) is imported when it runs, not with smile_sb3
     from smile_sb3.engine import EngineEnv, OptionArrays, TabularWorld
 
-__all__ = ["ENGINES", "IterationRecord", "SMILe", "SkillLearner", "TabularSkillLearner"]
+__all__ = [
+    "ENGINES",
+    "IterationRecord",
+    "SMILe",
+    "SkillLearner",
+    "TabularSkillLearner",
+    "read_checkpoint",
+]
 
 ENGINES = ("auto", "compiled", "python")
 """The values of ``SMILe(engine=...)`` (``smile-sb3 develop --engine``)."""
@@ -98,6 +111,9 @@ class IterationRecord:
     engines: dict[str, str] = field(default_factory=dict)
     """Where each phase ran: ``{"babbling": ..., "acquisition": ...}``, each ``"compiled"``
     (the numba engine) or ``"python"`` (the wrappers; see ``SMILe(engine=...)``)."""
+    warnings: list[str] = field(default_factory=list)
+    """Why the iteration's skill may be useless (also warned): an empty initiation set (it
+    can start nowhere), or a subgoal reached in none of the acquisition episodes."""
 
     # --- dense views over all n_states states (built on access; large for large spaces) ---
     def dense(self, name: str) -> np.ndarray:
@@ -409,9 +425,16 @@ class SMILe:
         self.skill_learner = learner
         self.checkpoint_dir = None if checkpoint_dir is None else Path(checkpoint_dir)
         self.options = OptionSet(
-            int(env.action_space.n), self.indexer.n_states, self.indexer.signature()
+            int(env.action_space.n),
+            self.indexer.n_states,
+            self.indexer.signature(),
+            env_id=env_identity(env)[0],
+            env_kwargs=env_identity(env)[1],
         )
         self.records: list[IterationRecord] = []
+        self.run_info: dict[str, Any] = {}
+        """What made this run, saved in the checkpoint as it is (JSON): ``smile-sb3 develop``
+        keeps its env id, env kwargs, skills and learner there, which ``--resume`` reuses."""
         self.model: TransitionModel | None = None
         self.flattened = False
         self.engine = engine
@@ -732,6 +755,23 @@ class SMILe:
             record.steps["acquisition_reached"] = int(steps.get("reached", 0))
             record.initiation_size = int(option.initiation.sum())
             record.engines["acquisition"] = getattr(skill, "engine", "python")
+        useless = []
+        if not option.initiation.any():
+            useless.append("its initiation set is empty (it can start nowhere)")
+        if "reached" in steps and int(steps["reached"]) == 0:
+            useless.append(
+                f"its subgoal was reached in 0 of {int(steps.get('episodes', 0))} acquisition "
+                "episodes"
+            )
+        if useless:
+            message = (
+                f"SMILe: skill {len(self.options)} (subgoal {subgoal}) may be useless: "
+                f"{'; '.join(useless)}; it is kept (raise acquisition_episodes, or the babbling "
+                "budgets)"
+            )
+            warnings.warn(message, UserWarning, stacklevel=3)
+            if record is not None:
+                record.warnings.append(message)
         return option
 
     def _initiation_set(self, counts: np.ndarray, subgoal: int) -> np.ndarray:
@@ -876,6 +916,8 @@ class SMILe:
             "records": [r.to_dict() for r in self.records],
             "indexer": self.indexer.signature(),
         }
+        if self.run_info:
+            state["run"] = self.run_info
         date = (1980, 1, 1, 0, 0, 0)
         with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
             zf.writestr(zipfile.ZipInfo("state.json", date), json.dumps(state, sort_keys=True))
@@ -899,18 +941,7 @@ class SMILe:
         p = Path(checkpoint)
         if p.is_dir():
             p = p / "checkpoint.zip"
-        if not p.exists():
-            raise FileNotFoundError(f"no checkpoint at {checkpoint}")
-        try:
-            with zipfile.ZipFile(p) as zf:
-                state = json.loads(zf.read("state.json"))
-                opt_bytes = zf.read("options.zip")
-        except (zipfile.BadZipFile, KeyError, ValueError) as exc:
-            raise OptionsFileError(f"checkpoint {p} is corrupt or truncated ({exc})") from exc
-        if state.get("version") != CHECKPOINT_VERSION:
-            raise OptionsFileError(
-                f"checkpoint {p} has version {state.get('version')}, expected {CHECKPOINT_VERSION}"
-            )
+        state, opt_bytes = read_checkpoint(p)
         cfg = dict(state["config"])
         seed = cfg.pop("seed")
         learner = cfg.pop("skill_learner", "tabular")
@@ -945,11 +976,47 @@ class SMILe:
         options = OptionSet.from_bytes(opt_bytes, source=str(p))
         options.check_env(env, source=f"checkpoint {p}")
         agent.options = OptionSet(
-            options.n_primitive, options.n_states, agent.indexer.signature(), list(options)
+            options.n_primitive,
+            options.n_states,
+            agent.indexer.signature(),
+            list(options),
+            agent.options.env_id,
+            agent.options.env_kwargs,
         )
         agent.records = [IterationRecord.from_dict(r) for r in state["records"]]
+        agent.run_info = dict(state.get("run") or {})
         return agent
 
     def records_json(self) -> list[dict[str, Any]]:
         """The records as JSON-able dicts."""
         return [r.to_dict() for r in self.records]
+
+
+def read_checkpoint(path: str | os.PathLike[str]) -> tuple[dict[str, Any], bytes]:
+    """The ``state.json`` (a dict) and ``options.zip`` (bytes) of a checkpoint file.
+
+    Its members are bounded in number and size (:class:`smile_sb3.options.BoundedZip`).
+
+    Raises:
+        FileNotFoundError: no such file.
+        OptionsFileError: corrupt, truncated, too large, or of another version.
+    """
+    from smile_sb3.options import BoundedZip
+
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"no checkpoint at {path}")
+    try:
+        with BoundedZip(p, f"checkpoint {p}") as zf:
+            state = json.loads(zf.read("state.json"))
+            opt_bytes = zf.read("options.zip")
+    except OptionsFileError:
+        raise
+    except (zipfile.BadZipFile, KeyError, ValueError, OSError) as exc:
+        raise OptionsFileError(f"checkpoint {p} is corrupt or truncated ({exc})") from exc
+    if not isinstance(state, dict) or state.get("version") != CHECKPOINT_VERSION:
+        version = state.get("version") if isinstance(state, dict) else None
+        raise OptionsFileError(
+            f"checkpoint {p} has version {version}, expected {CHECKPOINT_VERSION}"
+        )
+    return state, opt_bytes
