@@ -1,0 +1,218 @@
+# ruff: noqa: E501  (the recorded sha256 digests)
+"""Every ``smile-sb3 reproduce`` experiment writes the same bytes as before the protocol split.
+
+Issue 24 moved the experiments onto one protocol (settings, protocol, runner, stats, analysis,
+report); its promise is byte-identical results. The hashes below were recorded on the code
+*before* the split (commit 780f18d), with ``OPENBLAS_NUM_THREADS=1`` (the diffusion times'
+last digits depend on the BLAS threads; at these sizes the hashes were the same without it), by
+running this file as a script::
+
+    OPENBLAS_NUM_THREADS=1 python tests/test_experiments_fingerprint.py
+
+Each case is a tiny configuration of one experiment, run through the command line in this
+process; every deterministic file it writes (``results.json``, the markdown reports, the option
+files, ``fig5_timelines.json``, ...; not ``timing.json`` nor the PNG figures) is hashed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import sys
+from pathlib import Path
+
+import pytest
+
+TINY_DEV = ["--babbling-episodes", "2", "--acquisition-episodes", "3"]
+TINY_PW = [
+    "--max-skills",
+    "1",
+    "--babbling-episodes",
+    "1",
+    "--acquisition-episodes",
+    "2",
+    "--tasks",
+    "1,2",
+    "--task-episodes",
+    "3",
+    "--development-episode-steps",
+    "100",
+    "--episode-step-cap",
+    "100",
+    "--max-option-steps",
+    "20",
+    "--no-progress",
+]
+FOUR_ROOM = ["four-room", "--goals", "3", "--seeds", "2", "--episodes", "5", "--skills", "2"]
+FOUR_ROOM += ["--density-runs", "3", "--map", "10x10", "--no-figures", "--no-progress", *TINY_DEV]
+CASES: dict[str, list[str]] = {
+    "four_room": FOUR_ROOM,
+    "four_room_paper_literal": [*FOUR_ROOM, "--paper-literal"],
+    "four_room_python_side": [
+        *FOUR_ROOM,
+        "--engine",
+        "python",
+        "--acquisition-start",
+        "uniform",
+        "--initiation",
+        "all",
+        "--goal-set",
+        "all",
+    ],
+    "compare": [
+        "compare",
+        "--rules",
+        "smile,hallways",
+        "--maps",
+        "10x10",
+        "--goals",
+        "3",
+        "--seeds",
+        "2",
+        "--episodes",
+        "5",
+        "--skills",
+        "2",
+        "--playworld-task-episodes",
+        "3",
+        "--playworld-kwargs",
+        '{"max_skills": 1, "development_episode_steps": 100, "episode_step_cap": 100, '
+        '"max_option_steps": 20, "tasks": [1, 2]}',
+        "--no-figures",
+        "--no-progress",
+        *TINY_DEV,
+    ],
+    "sweep": [
+        "sweep",
+        "--maps",
+        "10x10",
+        "--learners",
+        "smdp",
+        "--epsilons",
+        "0.2",
+        "--terminations",
+        "learned",
+        "--skills",
+        "1,flat",
+        "--max-skills",
+        "2",
+        "--goals",
+        "2",
+        "--seeds",
+        "2",
+        "--episodes",
+        "12",
+        "--report-top",
+        "2",
+        "--no-figures",
+        "--no-progress",
+        *TINY_DEV,
+    ],
+    "playworld": ["playworld", "--seeds", "2", *TINY_PW],
+    "playworld_paper_literal": ["playworld", "--seeds", "1", "--paper-literal", *TINY_PW],
+    "playworld_python": ["playworld", "--seeds", "1", "--engine", "python", *TINY_PW],
+}
+"""``smile-sb3 reproduce`` arguments of each case (``--out`` is added)."""
+
+SKIP = {"timing.json"}
+
+
+def fingerprint(out: Path) -> dict[str, str]:
+    """sha256 of every deterministic file under ``out`` (relative path -> hex digest)."""
+    return {
+        str(p.relative_to(out)): hashlib.sha256(p.read_bytes()).hexdigest()
+        for p in sorted(out.rglob("*"))
+        if p.is_file() and p.name not in SKIP and p.suffix != ".png"
+    }
+
+
+def run_case(name: str, out: Path) -> dict[str, str]:
+    import contextlib
+    import io
+
+    from smile_sb3.cli import main
+
+    with contextlib.redirect_stdout(io.StringIO()):
+        rc = main(["reproduce", *CASES[name], "--out", str(out)])
+    assert rc == 0
+    return fingerprint(out)
+
+
+EXPECTED: dict[str, dict[str, str]] = {
+    "four_room": {
+        "options/random_dev0.zip": "a07a4419165dbf05021ebc965dbbb8d888360819b847fe11241e342c5fe0b7c6",
+        "options/random_dev1.zip": "32c30ce6c9c643339f49cb8ee9f52c11438d81681ca3b2519806ea24c99484c6",
+        "options/smile_dev0.zip": "9217e140fd222434958d94242f02b66c911aef948f3ed6824de5114af099682f",
+        "options/smile_dev1.zip": "f51f59de1377521ba3c7d781af847e7fb48305f933cd11f6434642b18a937264",
+        "results.json": "e58eabb58a72728ce280ca18b232706060d12233fab8ef6949af3d1082fbdfaa",
+        "table.md": "b80489b7e349925844b2e28590d851f6e37ef8ea23d7ef530caf19052e7775ad",
+    },
+    "four_room_paper_literal": {
+        "options/random_dev0.zip": "ceba0dde6e8f97757f27f76d2b3c050d82d51d63956ccb862c8fd471f7420d15",
+        "options/random_dev1.zip": "bac9e5410f95a34ff35d57a260eca2353d9e84964300615bcf3ca300a21b08bc",
+        "options/smile_dev0.zip": "4729e2600546e6ab5cdcd50ebba7e28bd376d19224158ad41b52a029986e87e1",
+        "options/smile_dev1.zip": "6fd5d085df9df10aa9c133d6ca493341b83d82d5c409f150aeb82a0e463c69f1",
+        "results.json": "67cb5aaab991e2a1befdb01365d325af616c5d4c0dbca333c60266e0b683db20",
+        "table.md": "69481955aa85205c7668e9f987e4078a8b8f7be6559a5316cc7a1ca54298fb40",
+    },
+    "four_room_python_side": {
+        "options/random_dev0.zip": "8ccbb16497872eeb8dfccca98e3f00c2b7387a03fa91c047fdb4d63762709db9",
+        "options/random_dev1.zip": "c89bb9827b00c6cba3a16a7530c068c768b9a72a953828d38b5434a9a7c85ee4",
+        "options/smile_dev0.zip": "aa221f3630a42591908a27bf6003e384b06882edac97ce3139c0401b002d3a12",
+        "options/smile_dev1.zip": "7062b01446580d653d1e6a89399499e259d0c695d0c86e1acd003aed9fd57583",
+        "results.json": "b21e79597e4fb0afd7373e0ea7e23a04c993e8783ec954a66dc3f00e31468e00",
+        "table.md": "30731a9a8cabeb2d319dab41a2ef80e0912d94ec04163223c5c2cacd558bd339",
+    },
+    "compare": {
+        "options/10x10_hallways_dev0.zip": "efd42f1f1401d66367bee9833b8fb776eb017c004a6e39058aec972f50472fb5",
+        "options/10x10_hallways_dev1.zip": "fa495a73a9de004923e6ac5c8eac854500dc980c8d16200da376d5e67e39110f",
+        "options/10x10_smile_dev0.zip": "4729e2600546e6ab5cdcd50ebba7e28bd376d19224158ad41b52a029986e87e1",
+        "options/10x10_smile_dev1.zip": "6fd5d085df9df10aa9c133d6ca493341b83d82d5c409f150aeb82a0e463c69f1",
+        "results.json": "f91bbf0565c50f54034f807b3556eaa19d6ff693b2ac50d6f0cdb59e042479c3",
+        "table.md": "0c3fe211e61f1f71fa692eb8dd59cc29dc3a0aab04cb96ae27afad205a4cef1b",
+    },
+    "sweep": {
+        "breakdown.md": "85188964aafb4b40469bdeae15f7c538d5973d598c03b9f69760c612b07047fc",
+        "results.json": "5e0430c786f91882902f0f62e20f8775b26b1c471a23908dbc8765f55d03aec8",
+        "table.md": "18099b936ae8f5606c5a1840c5b66ef79af11059167f6cf176cfde3381ad44fa",
+    },
+    "playworld": {
+        "curves.npz": "29c9c8bb63646b34d73f417015d556af1d11e666756b463e9bb9eb125df71683",
+        "fig5_timelines.json": "72c80090cdfee88b4134fb3d2a8af21f8a3218be8bb25c050dbaf2ad20d3144e",
+        "results.json": "c0e0f8f7cdba33ea99e45317299625584baea42cbee872acadf836b1eca82975",
+        "seed_0/options.zip": "42ec9ce823cd10c398102a263344ae0ba50d04159ced2a5db1173af710e2ab2b",
+        "seed_1/options.zip": "0aef3ecfe012ed078ae969c8c70b09c693cf9d990de68d24020baff6286f0813",
+        "summary.md": "e54ea485857b117b54b2f051fec8de97c48329154fcc66f241133a93fc87dc0c",
+    },
+    "playworld_paper_literal": {
+        "curves.npz": "fac1d64a579c3f97a21a5f6394dba006c05d17314904bdc97ed0d7868d0acc22",
+        "fig5_timelines.json": "1d67b6afc5a1244cc9f510469aa0f499b8c2a839800e54f82423f81495d56e1b",
+        "results.json": "2ff8b7620a75a0291e4f7cfc6735154a740ac94d1f5500c4879424d041c81f18",
+        "seed_0/options.zip": "42ec9ce823cd10c398102a263344ae0ba50d04159ced2a5db1173af710e2ab2b",
+        "summary.md": "891a9b1f2193325e7da1dfa7a872c554741707b6bdbf3e3c08c0713e85416184",
+    },
+    "playworld_python": {
+        "curves.npz": "fac1d64a579c3f97a21a5f6394dba006c05d17314904bdc97ed0d7868d0acc22",
+        "fig5_timelines.json": "1d67b6afc5a1244cc9f510469aa0f499b8c2a839800e54f82423f81495d56e1b",
+        "results.json": "041f1c16ddbd00620c1aca58de8d7c3bf592b19dc0fe95d72a38de6290794520",
+        "seed_0/options.zip": "42ec9ce823cd10c398102a263344ae0ba50d04159ced2a5db1173af710e2ab2b",
+        "summary.md": "891a9b1f2193325e7da1dfa7a872c554741707b6bdbf3e3c08c0713e85416184",
+    },
+}
+"""Recorded on the code before the split (see the module docstring)."""
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_reproduce_writes_the_recorded_bytes(name, tmp_path, monkeypatch, capsys) -> None:
+    got = run_case(name, tmp_path / name)
+    assert set(got) == set(EXPECTED[name]), f"{name}: files written changed"
+    assert got == EXPECTED[name]
+
+
+if __name__ == "__main__":
+    import json
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        hashes = {name: run_case(name, Path(tmp) / name) for name in CASES}
+    json.dump(hashes, sys.stdout, indent=1)
+    print()
