@@ -42,34 +42,51 @@ Command line::
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import time
-from dataclasses import dataclass, field
+import warnings
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
-import gymnasium as gym
 import numpy as np
-from gymnasium.wrappers import TimeLimit
 
-from smile_sb3.discovery import SUBGOAL_RULES
 from smile_sb3.envs import FourRoomEnv
-from smile_sb3.experiments._common import (
+from smile_sb3.experiments.protocol import (
+    compiled_task,
+    develop,
+    develop_random,
+    develop_smile,
+    diffusion_of,
+    draw_goals,
+    goal_world,
+    learn_goal,
+    learn_goal_compiled,
+    run_goal_tasks,
+    task_engine,
+)
+from smile_sb3.experiments.report import grid_panel, pyplot, save_figure, write_text
+from smile_sb3.experiments.runner import Backend
+from smile_sb3.experiments.settings import (
+    CHOICES,
+    KEY_BOOT,
+    KEY_TASK,
+    METHODS,
+    DiffusionSettings,
+    FigureSettings,
+    ProtocolSettings,
+    RunSettings,
     add_dataclass_args,
-    bootstrap_ci,
+    check_engine,
+    check_ints,
     check_jobs,
     dataclass_from_args,
-    diffusion_times,
-    run_tasks,
-    task_learner_kwargs,
-    task_seed,
+    option_termination_argument,
+    results_config,
+    with_defaults,
 )
-from smile_sb3.experiments._engine import ENGINES, check_engine, choose_engine
-from smile_sb3.options import OptionSet, atomic_write_bytes
-from smile_sb3.smile import SMILe
-from smile_sb3.tabular import DEFAULT_MECHANISMS, TIE_BREAKS, OptionQLearning
-from smile_sb3.wrappers.options_wrapper import OptionsWrapper
+from smile_sb3.experiments.stats import summarise as summarise_methods
+from smile_sb3.options import atomic_write_bytes
 
 __all__ = [
     "METHODS",
@@ -87,8 +104,6 @@ __all__ = [
     "run",
 ]
 
-METHODS = ("q_learning", "random", "smile")
-"""The three learners of Table 1, in the paper's order."""
 METHOD_LABELS = {
     "q_learning": "Q-Learning",
     "random": "Random (options to random goals)",
@@ -101,517 +116,94 @@ PAPER_TABLE1 = {
 }
 """The paper's Table 1: (mean, max) over 1000 goals of the steps over the first 100 episodes."""
 
-# keys of the seed sequences (constants, so that seeds never depend on run order)
-_KEY_GOALS = 1
-_KEY_DEV_SMILE = 2
-_KEY_DEV_RANDOM = 3
-_KEY_RANDOM_SUBGOALS = 4
-_KEY_TASK = 5
-_KEY_BOOT = 6
-_KEY_REACQUIRE = 7
+_KEY_TASK = KEY_TASK  # the seed key of the tasks (benchmarks/bench_learners.py reads it)
 
 
 @dataclass
-class FourRoomConfig:
-    """Configuration of the Four-Room Table 1 / Fig. 3 experiment (defaults: see module doc)."""
+@with_defaults(out="runs/four_room")
+class FourRoomConfig(ProtocolSettings, RunSettings, FigureSettings, DiffusionSettings):
+    """Configuration of the Four-Room Table 1 / Fig. 3 experiment (defaults: see module doc).
 
-    goals: int = 1000
-    """number of random goal states (the paper: 1000)"""
-    seeds: int = 5
-    """number of development seeds (SMILe and Random option sets) for the confidence intervals"""
-    seed: int = 0
-    """base seed: every other seed is derived from it with np.random.SeedSequence"""
-    jobs: int = 1
-    """worker processes (0: all CPUs); results do not depend on it"""
-    out: str = "runs/four_room"
-    """output folder (results.json, timing.json, table.md, PNG figures, option files)"""
-    episodes: int = 100
-    """learning episodes per goal (the paper: 100)"""
-    step_cap: int = 1000
-    """TimeLimit of one task episode in primitive steps (0: none); 1000 as smile_sb3/FourRoom-v0"""
-    learning_rate: float = 0.6
-    """alpha of the task learners (the paper's Playworld value)"""
-    exploration_rate: float = 0.2
-    """epsilon of the task learners (the paper's Playworld value)"""
-    interrupt: bool = DEFAULT_MECHANISMS["interrupt"]
-    """task learners: interrupt options where another action is worth more (Sutton et al. 5)"""
-    intra_option: bool = DEFAULT_MECHANISMS["intra_option"]
-    """task learners: learn from the primitive steps inside options (Macro-Q, intra-option)"""
-    tie_break: str = DEFAULT_MECHANISMS["tie_break"]
-    """task learners: greedy ties 'random', 'primitives' (primitives first) or 'first'"""
-    paper_literal: bool = False
-    """task learners: the paper's SMDP Q-learning with random ties (overrides the three above);
-    with option_termination 'auto' also the paper's option termination (at the subgoal only)"""
-    gamma: float = 0.95
-    """discount of the task learners and of option rewards (the paper's Playworld value)"""
-    goal_set: str = "nonstart"
-    """goal distribution: 'nonstart' (uniform over free cells other than the start) or 'all'"""
-    skills: int = 4
-    """options per set (the paper: 4)"""
+    Composed of the protocol's settings (:mod:`smile_sb3.experiments.settings`); its own field is
+    ``density_runs``.
+    """
+
+    FIELD_ORDER: ClassVar[tuple[str, ...]] = (
+        *("goals", "seeds", "seed", "jobs", "out", "episodes", "step_cap", "learning_rate"),
+        *("exploration_rate", "interrupt", "intra_option", "tie_break", "paper_literal", "gamma"),
+        *("goal_set", "skills", "density_runs", "map", "failure_prob", "dev_episode_steps"),
+        *("max_option_steps", "babbling_episodes", "acquisition_episodes"),
+        *("acquisition_episode_steps", "acquisition_start_walk", "initiation_coverage"),
+        *("acquisition_start", "initiation", "interest_gamma", "local_interest"),
+        *("option_termination", "subgoal_rule", "smile_kwargs", "diffusion", "figures"),
+        *("progress", "engine"),
+    )
+    """The order of the command-line options and of ``results.json``'s ``config``."""
+
     density_runs: int = 0
     """SMILe development runs drawn in Fig. 3 (0: as many as --seeds; the paper's figure and
     benchmarks/results: 100); the first `seeds` of them give the options"""
-    map: str = "13x13"
-    """Four-Room map: '13x13' (Sutton, Precup & Singh 1999), '10x10' or an ASCII map"""
-    failure_prob: float = 0.3
-    """probability that an action fails (the paper: 0.3)"""
-    dev_episode_steps: int = 1000
-    """TimeLimit of the task-free development env (as smile_sb3/FourRoom-v0)"""
-    max_option_steps: int = 1000
-    """cap on one option execution, in development and tasks (0: none; SMILe's default)"""
-    babbling_episodes: int = 50
-    """SMILe: episodes per babbling phase (SMILe's default)"""
-    acquisition_episodes: int = 200
-    """SMILe and Random: episodes of one skill acquisition (SMILe's default)"""
-    acquisition_episode_steps: int = 200
-    """SMILe and Random: decisions per acquisition episode (SMILe's default)"""
-    acquisition_start_walk: int = 50
-    """SMILe and Random: max random-walk steps before each acquisition episode (SMILe default)"""
-    initiation_coverage: float = 0.9
-    """SMILe and Random: initiation set = most-visited states holding this share of visits"""
-    acquisition_start: str = "reset"
-    """SMILe and Random: where acquisition episodes start: 'reset' (the start corner, then the
-    random walk; SMILe's procedure) or 'uniform' (a uniformly random free cell; a side
-    experiment: SMILe's subgoals are kept and their options re-learned from such starts)"""
-    initiation: str = "learned"
-    """initiation sets in the tasks: 'learned' (SMILe's rule) or 'all' (every state but the
-    subgoal; a side experiment, applied after development)"""
-    interest_gamma: float = 0.9
-    """SMILe: gamma of the global interest, Eq. 2 (SMILe's default)"""
-    local_interest: str = "smile"
-    """SMILe: local interest measure: smile (Eq. 1), entropy or controllability"""
-    option_termination: str = "auto"
-    """SMILe and Random options: 'learned' (beta = 1 also where the acquisition learned no
-    value; the sweep's choice), 'subgoal' (the paper) or 'auto' (learned, or subgoal with
-    paper_literal)"""
-    subgoal_rule: str = "smile"
-    """SMILe: how subgoals are chosen (smile_sb3.discovery): smile (Eq. 1-2, the paper),
-    betweenness, eigenoptions, covering, random, hallways (an oracle)"""
-    smile_kwargs: dict[str, Any] = field(default_factory=dict)
-    """other SMILe constructor arguments, e.g. {"min_prominence": 0.01}"""
-    diffusion: bool = True
-    """compute the exact diffusion time of every option set"""
-    figures: bool = True
-    """draw the PNG figures"""
-    progress: bool = True
-    """show progress bars"""
-    engine: str = "compiled"
-    """task learners: 'compiled' (the numba engine, smile_sb3.engine; falls back to 'python' with
-    a message if it cannot run them) or 'python' (OptionsWrapper + OptionQLearning, the
-    reference); the same learner, results equal in distribution, not bit for bit"""
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first bad field."""
-        pos = ("goals", "seeds", "episodes", "skills", "dev_episode_steps")
-        for name in pos:
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
-        for name in ("seed", "step_cap", "max_option_steps", "density_runs"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-                raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
+        super().validate()
+        check_ints(self, ("density_runs",), 0)
         check_jobs(self.jobs)
-        task_learner_kwargs(self)
         check_engine(self.engine)
-        if self.acquisition_start not in ("reset", "uniform"):
-            raise ValueError(
-                f"acquisition_start must be 'reset' or 'uniform', got {self.acquisition_start!r}"
-            )
-        if self.option_termination not in ("auto", "subgoal", "learned"):
-            raise ValueError(
-                "option_termination must be 'auto', 'subgoal' or 'learned', got "
-                f"{self.option_termination!r}"
-            )
-        if self.initiation not in ("learned", "all"):
-            raise ValueError(f"initiation must be 'learned' or 'all', got {self.initiation!r}")
-        if self.subgoal_rule not in SUBGOAL_RULES:
-            raise ValueError(
-                f"subgoal_rule must be one of {sorted(SUBGOAL_RULES)}, got {self.subgoal_rule!r}"
-            )
-        if self.goal_set not in ("nonstart", "all"):
-            raise ValueError(f"goal_set must be 'nonstart' or 'all', got {self.goal_set!r}")
-        if not 0.0 < self.learning_rate <= 1.0:
-            raise ValueError(f"learning_rate must lie in (0, 1], got {self.learning_rate}")
-        if not 0.0 <= self.exploration_rate <= 1.0:
-            raise ValueError(f"exploration_rate must lie in [0, 1], got {self.exploration_rate}")
-        if not 0.0 <= self.gamma < 1.0:
-            raise ValueError(f"gamma must lie in [0, 1), got {self.gamma}")
-        if not isinstance(self.smile_kwargs, dict):
-            raise ValueError(f"smile_kwargs must be a dict, got {self.smile_kwargs!r}")
-        n_free = FourRoomEnv(self.map).n_states  # ValueError on a bad map
-        if self.skills > n_free - 1:
-            raise ValueError(f"skills must be < {n_free} (free cells), got {self.skills}")
-
-    def smile_arguments(self) -> dict[str, Any]:
-        """Keyword arguments of :class:`~smile_sb3.SMILe` (development and Random options)."""
-        kw: dict[str, Any] = {
-            "babbling_episodes": self.babbling_episodes,
-            "acquisition_episodes": self.acquisition_episodes,
-            "acquisition_episode_steps": self.acquisition_episode_steps,
-            "acquisition_start_walk": self.acquisition_start_walk,
-            "initiation_coverage": self.initiation_coverage,
-            "interest_gamma": self.interest_gamma,
-            "local_interest": self.local_interest,
-            "subgoal_rule": self.subgoal_rule,
-            "learning_rate": self.learning_rate,
-            "exploration_rate": self.exploration_rate,
-            "gamma": self.gamma,
-            "max_option_steps": self.option_cap,
-            "option_termination": self.resolved_option_termination,
-        }
-        kw.update(self.smile_kwargs)
-        return kw
 
     @property
     def resolved_option_termination(self) -> str:
-        """``option_termination`` with ``"auto"`` resolved (``"subgoal"`` for the paper)."""
-        if self.option_termination != "auto":
-            return self.option_termination
-        return "subgoal" if self.paper_literal else "learned"
+        """Deprecated: ``option_termination`` with ``"auto"`` resolved.
 
-    @property
-    def option_cap(self) -> int | None:
-        """``max_option_steps`` as OptionsWrapper takes it (``None`` for 0)."""
-        return self.max_option_steps or None
+        The experiments pass :func:`~smile_sb3.experiments.settings.option_termination_argument`
+        to SMILe, which resolves its own default (``"learned"`` with the tabular learner).
+        """
+        warnings.warn(
+            "FourRoomConfig.resolved_option_termination is deprecated: SMILe resolves its "
+            "default; see smile_sb3.experiments.settings.option_termination_argument",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return option_termination_argument(self.option_termination, self.paper_literal) or (
+            "learned"
+        )
 
     def results_config(self) -> dict[str, Any]:
         """The fields that determine the results (``jobs``, ``out``, ``progress`` do not)."""
-        d = dataclasses.asdict(self)
-        for k in ("jobs", "out", "progress", "figures"):
-            d.pop(k)
-        return d
-
-
-# --- development -------------------------------------------------------------------------------
-class _UniformStart(gym.Wrapper[Any, Any, Any, Any]):
-    """Each reset starts in a uniformly random free cell (seeded by ``reset(seed=...)``)."""
-
-    def __init__(self, env: FourRoomEnv) -> None:
-        super().__init__(env)
-        self._rng = np.random.default_rng(0)
-
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[Any, dict[str, Any]]:
-        if seed is not None:
-            self._rng = np.random.default_rng(seed)
-        start = int(self._rng.integers(self.env.unwrapped.n_states))  # type: ignore[attr-defined]
-        return self.env.reset(seed=seed, options={**(options or {}), "start": start})
-
-
-def _dev_env(cfg: FourRoomConfig, uniform_start: bool = False) -> TimeLimit[Any, Any]:
-    base = FourRoomEnv(cfg.map, cfg.failure_prob)
-    env: gym.Env[Any, Any] = _UniformStart(base) if uniform_start else base
-    return TimeLimit(env, cfg.dev_episode_steps)
-
-
-def _acquire_in_sequence(
-    cfg: FourRoomConfig, subgoals: list[int], key: int, dev: int
-) -> tuple[SMILe, int]:
-    """Learn one option per subgoal with ``SMILe.acquire``, each added before the next."""
-    from smile_sb3.smile import IterationRecord
-
-    agent = SMILe(
-        _dev_env(cfg, uniform_start=cfg.acquisition_start == "uniform"),
-        seed=task_seed(cfg.seed, key, dev),
-        **cfg.smile_arguments(),
-    )
-    steps = 0
-    for k, sg in enumerate(subgoals):
-        rec = IterationRecord(iteration=k, subgoal=int(sg))
-        opt = agent.acquire(int(sg), task_seed(cfg.seed, key, dev, k + 1), rec)
-        agent.options.add(opt)
-        agent.records.append(rec)
-        steps += rec.steps.get("acquisition_primitive", 0)
-    return agent, steps
-
-
-def _free_goals(cfg: FourRoomConfig, env: FourRoomEnv) -> np.ndarray:
-    states = np.arange(env.n_states)
-    if cfg.goal_set == "nonstart":
-        states = states[states != env.start_state]
-    return states
-
-
-def draw_goals(cfg: FourRoomConfig) -> np.ndarray:
-    """The task goals: ``cfg.goals`` states drawn uniformly (with replacement) from the goal set.
-
-    Returns:
-        int array of shape ``(cfg.goals,)``.
-    """
-    env = FourRoomEnv(cfg.map, cfg.failure_prob)
-    rng = np.random.default_rng(task_seed(cfg.seed, _KEY_GOALS))
-    return rng.choice(_free_goals(cfg, env), size=cfg.goals, replace=True).astype(np.int64)
-
-
-def develop_smile(cfg: FourRoomConfig, dev: int, until_flat: bool = False) -> dict[str, Any]:
-    """SMILe development run ``dev``: ``cfg.skills`` options on the task-free Four-Room.
-
-    With ``until_flat=True`` SMILe develops until its interest function flattens, at most
-    ``cfg.skills`` options (``SMILe.develop(None, max_skills=cfg.skills)``).
-
-    Returns:
-        a JSON-able dict: ``subgoals``, per-iteration ``records`` summary, development
-        primitive steps, and ``options`` (the option file's bytes, hex-encoded).
-    """
-    agent = SMILe(
-        _dev_env(cfg), seed=task_seed(cfg.seed, _KEY_DEV_SMILE, dev), **cfg.smile_arguments()
-    )
-    if until_flat:
-        options = agent.develop(None, max_skills=cfg.skills)
-    else:
-        options = agent.develop(cfg.skills)
-    steps = sum(
-        r.steps.get("babbling_primitive", 0) + r.steps.get("acquisition_primitive", 0)
-        for r in agent.records
-    )
-    if cfg.acquisition_start == "uniform":  # keep the subgoals, re-learn the options
-        again, more = _acquire_in_sequence(cfg, options.subgoals, _KEY_REACQUIRE, dev)
-        options = again.options
-        steps += more
-    options = _apply_initiation(cfg, options)
-    return {
-        "dev": dev,
-        "seed": agent.seed,
-        "subgoals": options.subgoals,
-        "initiation_sizes": [int(o.initiation.sum()) for o in options],
-        "flattened": agent.flattened,
-        "primitive_steps": int(steps),
-        "repeated_babbling": [r.repeated_babbling for r in agent.records],
-        "options": options.to_bytes().hex(),
-    }
-
-
-def develop_random(cfg: FourRoomConfig, dev: int) -> dict[str, Any]:
-    """Random baseline ``dev``: options to ``cfg.skills`` distinct random goal states.
-
-    Each option is learned with ``SMILe.acquire`` (the same acquisition procedure, budget and
-    initiation-set rule as SMILe's) and added before the next one is learned, so that later
-    options may call earlier ones. Subgoals are drawn from the task goal set.
-
-    Returns:
-        the same keys as :func:`develop_smile`.
-    """
-    env = FourRoomEnv(cfg.map, cfg.failure_prob)
-    rng = np.random.default_rng(task_seed(cfg.seed, _KEY_RANDOM_SUBGOALS, dev))
-    subgoals = rng.choice(_free_goals(cfg, env), size=cfg.skills, replace=False)
-    agent, steps = _acquire_in_sequence(cfg, subgoals.tolist(), _KEY_DEV_RANDOM, dev)
-    _apply_initiation(cfg, agent.options)
-    return {
-        "dev": dev,
-        "seed": agent.seed,
-        "subgoals": agent.options.subgoals,
-        "initiation_sizes": [int(o.initiation.sum()) for o in agent.options],
-        "flattened": False,
-        "primitive_steps": int(steps),
-        "repeated_babbling": [],
-        "options": agent.options.to_bytes().hex(),
-    }
-
-
-def _apply_initiation(cfg: FourRoomConfig, options: OptionSet) -> OptionSet:
-    """With ``cfg.initiation == "all"``, let every option start anywhere but at its subgoal."""
-    if cfg.initiation == "all":
-        for o in options:
-            o.initiation = np.ones(o.n_states, dtype=bool)
-            o.initiation[o.subgoal] = False
-    return options
-
-
-def _dev_task(task: tuple[FourRoomConfig, str, int]) -> dict[str, Any]:
-    cfg, kind, dev = task
-    return develop_smile(cfg, dev) if kind == "smile" else develop_random(cfg, dev)
-
-
-# --- tasks -------------------------------------------------------------------------------------
-_WORKER: dict[str, Any] = {}
-
-
-def _init_worker(cfg: FourRoomConfig, option_bytes: dict[str, list[str]], goals: list[int]) -> None:
-    """Install the shared read-only data of the task workers (called once per process)."""
-    sets: dict[tuple[str, int], OptionSet | None] = {}
-    for method in METHODS:
-        for dev in range(cfg.seeds):
-            if method == "q_learning":
-                sets[(method, dev)] = None
-            else:
-                sets[(method, dev)] = OptionSet.from_bytes(
-                    bytes.fromhex(option_bytes[method][dev]), source=f"{method} dev {dev}"
-                )
-    _WORKER.clear()
-    _WORKER.update(cfg=cfg, sets=sets, goals=goals)
-
-
-def learn_goal(
-    cfg: FourRoomConfig, options: OptionSet | None, goal: int, seed: int
-) -> dict[str, Any]:
-    """One task: Q-learning from scratch for ``cfg.episodes`` episodes towards ``goal``.
-
-    Returns:
-        ``{"steps": total primitive steps, "lengths": primitive steps per episode,
-        "truncated": episodes cut by the step cap, "decisions": total decisions}``.
-    """
-    base = FourRoomEnv(cfg.map, cfg.failure_prob, goal=int(goal))
-    inner: Any = TimeLimit(base, cfg.step_cap) if cfg.step_cap > 0 else base
-    env = OptionsWrapper(inner, options, gamma=cfg.gamma, max_option_steps=cfg.option_cap)
-    model = OptionQLearning(
-        env,
-        learning_rate=cfg.learning_rate,
-        exploration_rate=cfg.exploration_rate,
-        gamma=cfg.gamma,
-        seed=seed,
-        **task_learner_kwargs(cfg),
-    )
-    model.learn(2**62, max_episodes=cfg.episodes, log_interval=0)
-    lengths = list(model.episode_lengths)
-    cap = cfg.step_cap
-    return {
-        "steps": int(model.num_primitive_steps),
-        "lengths": lengths,
-        "truncated": sum(1 for x in lengths if cap > 0 and x >= cap),
-        "decisions": int(model.num_timesteps),
-    }
-
-
-def _goal_task(task: tuple[int, int, int]) -> dict[str, Any]:
-    dev, gi, mi = task
-    cfg: FourRoomConfig = _WORKER["cfg"]
-    method = METHODS[mi]
-    seed = task_seed(cfg.seed, _KEY_TASK, dev, gi, mi)
-    return learn_goal(cfg, _WORKER["sets"][(method, dev)], _WORKER["goals"][gi], seed)
-
-
-# --- tasks on the compiled engine --------------------------------------------------------------
-def goal_world(cfg: FourRoomConfig, goal: int | None) -> Any:
-    """The :class:`~smile_sb3.engine.TabularWorld` of the task with ``goal`` (``None``: none)."""
-    from smile_sb3.engine import TabularWorld
-
-    return TabularWorld.from_env(FourRoomEnv(cfg.map, cfg.failure_prob, goal=goal))
-
-
-def compiled_task(
-    cache: dict[str, Any], cfg: FourRoomConfig, key: Any, options: OptionSet | None, goal: int
-) -> tuple[Any, Any]:
-    """The world of the task with ``goal`` and the option arrays of ``options`` on the compiled
-    engine, cached in a worker's ``cache``: one base world per map (its dynamics), the arrays
-    per ``key`` (an option set's name), one world per ``(map, goal)`` (the base, rewarded at
-    ``goal``).
-
-    Returns:
-        ``(world, arrays)`` for :func:`learn_goal_compiled`.
-
-    Example:
-        >>> cache: dict = {}
-        >>> world, arrays = compiled_task(cache, FourRoomConfig(map="10x10"), "q", None, 5)
-        >>> compiled_task(cache, FourRoomConfig(map="10x10"), "q", None, 5)[0] is world
-        True
-    """
-    from smile_sb3.engine import OptionArrays
-
-    bases = cache.setdefault("bases", {})
-    base = bases.get(cfg.map)
-    if base is None:
-        base = bases[cfg.map] = goal_world(cfg, None)
-    arrays_by_key = cache.setdefault("arrays", {})
-    arrays = arrays_by_key.get(key)
-    if arrays is None:
-        arrays = arrays_by_key[key] = OptionArrays(options, base.n_observations, base.n_actions)
-    worlds = cache.setdefault("worlds", {})
-    world = worlds.get((cfg.map, goal))
-    if world is None:
-        env = FourRoomEnv(cfg.map, cfg.failure_prob, goal=goal)
-        world = worlds[(cfg.map, goal)] = base.with_env_task(env)
-    return world, arrays
-
-
-def learn_goal_compiled(cfg: FourRoomConfig, options: Any, world: Any, seed: int) -> dict[str, Any]:
-    """:func:`learn_goal` on the compiled engine: the same task, the same returned keys.
-
-    Args:
-        cfg: the configuration.
-        options: the :class:`~smile_sb3.engine.OptionArrays` (or ``OptionSet`` / ``None``).
-        world: the task's :class:`~smile_sb3.engine.TabularWorld` (its goal).
-        seed: the task's seed.
-    """
-    from smile_sb3.engine import CompiledQLearning
-
-    model = CompiledQLearning(
-        world,
-        options,
-        learning_rate=cfg.learning_rate,
-        exploration_rate=cfg.exploration_rate,
-        gamma=cfg.gamma,
-        seed=seed,
-        max_option_steps=cfg.option_cap,
-        step_cap=cfg.step_cap or None,
-        **task_learner_kwargs(cfg),
-    )
-    model.learn(cfg.episodes)
-    lengths = model.episode_lengths.tolist()
-    cap = cfg.step_cap
-    return {
-        "steps": int(model.num_primitive_steps),
-        "lengths": lengths,
-        "truncated": sum(1 for x in lengths if cap > 0 and x >= cap),
-        "decisions": int(model.num_timesteps),
-    }
-
-
-def _goal_batch(batch: list[tuple[int, int, int]]) -> list[dict[str, Any]]:
-    cfg: FourRoomConfig = _WORKER["cfg"]
-    out = []
-    for dev, gi, mi in batch:
-        key = (METHODS[mi], dev)
-        goal = int(_WORKER["goals"][gi])
-        world, arrays = compiled_task(_WORKER, cfg, key, _WORKER["sets"][key], goal)
-        seed = task_seed(cfg.seed, _KEY_TASK, dev, gi, mi)
-        out.append(learn_goal_compiled(cfg, arrays, world, seed))
-    return out
+        return results_config(self, ("jobs", "out", "progress", "figures"))
 
 
 # --- aggregation -------------------------------------------------------------------------------
-def _ci(values: np.ndarray, seed: int, stat: Any = np.mean) -> list[float]:
-    lo, hi = bootstrap_ci(values, stat, seed=seed)
-    return [lo, hi]
-
-
 def summarise(totals: np.ndarray, seed: int) -> dict[str, Any]:
     """Table 1 numbers from ``totals`` of shape ``(n_methods, n_seeds, n_goals)``.
 
     Per development seed: mean and max over goals; then the mean over seeds with a 95%
-    bootstrap CI across seeds. Ratios are per seed (method / Q-learning), then the same.
+    bootstrap CI across seeds. Ratios are per seed (method / Q-learning), then the same
+    (:func:`smile_sb3.experiments.stats.summarise`, laid out with the paper's numbers).
     """
+    rows = summarise_methods({m: totals[mi] for mi, m in enumerate(METHODS)}, seed, KEY_BOOT)
     out: dict[str, Any] = {"methods": {}, "ratios": {}}
-    means = totals.mean(axis=2)  # (methods, seeds)
-    maxes = totals.max(axis=2)
     for mi, m in enumerate(METHODS):
+        r = rows[m]
         out["methods"][m] = {
-            "mean": float(means[mi].mean()),
-            "mean_ci": _ci(means[mi], task_seed(seed, _KEY_BOOT, mi, 0)),
-            "max": float(maxes[mi].mean()),
-            "max_ci": _ci(maxes[mi], task_seed(seed, _KEY_BOOT, mi, 1)),
-            "max_over_all_seeds": float(maxes[mi].max()),
+            **{k: r[k] for k in ("mean", "mean_ci", "max", "max_ci")},
+            "max_over_all_seeds": max(r["per_seed_max"]),
             "median": float(np.median(totals[mi])),
-            "per_seed_mean": means[mi].tolist(),
-            "per_seed_max": maxes[mi].tolist(),
+            "per_seed_mean": r["per_seed_mean"],
+            "per_seed_max": r["per_seed_max"],
             "paper_mean": PAPER_TABLE1[m][0],
             "paper_max": PAPER_TABLE1[m][1],
         }
-    q = METHODS.index("q_learning")
-    for mi, m in enumerate(METHODS):
-        if m == "q_learning":
-            continue
-        rm = means[mi] / means[q]
-        rx = maxes[mi] / maxes[q]
+    for m in METHODS[1:]:
+        r = rows[m]
         out["ratios"][m] = {
-            "mean": float(rm.mean()),
-            "mean_ci": _ci(rm, task_seed(seed, _KEY_BOOT, mi, 2)),
-            "max": float(rx.mean()),
-            "max_ci": _ci(rx, task_seed(seed, _KEY_BOOT, mi, 3)),
+            "mean": r["ratio_mean"],
+            "mean_ci": r["ratio_mean_ci"],
+            "max": r["ratio_max"],
+            "max_ci": r["ratio_max_ci"],
             "paper_mean": PAPER_TABLE1[m][0] / PAPER_TABLE1["q_learning"][0],
             "paper_max": PAPER_TABLE1[m][1] / PAPER_TABLE1["q_learning"][1],
-            "per_goal_win_rate": float(np.mean(totals[mi] < totals[q])),
+            "per_goal_win_rate": r["win_rate"],
         }
     return out
 
@@ -680,10 +272,7 @@ def plot_subgoal_density(cfg: FourRoomConfig, subgoals: list[list[int]], path: P
     Draws the total count on the map and one small panel per iteration; returns the counts,
     shape ``(skills, n_states)``.
     """
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     env = FourRoomEnv(cfg.map, cfg.failure_prob)
     counts = np.zeros((cfg.skills, env.n_states), dtype=np.int64)
@@ -695,13 +284,14 @@ def plot_subgoal_density(cfg: FourRoomConfig, subgoals: list[list[int]], path: P
     gs = fig.add_gridspec(
         2, 2 + (cfg.skills + 1) // 2, width_ratios=[2, 2] + [1.2] * ((cfg.skills + 1) // 2)
     )
-    cmap = matplotlib.colormaps["magma"].with_extremes(bad="#1b3a5c")
     ax = fig.add_subplot(gs[:, :2])
     total = counts.sum(axis=0)
     img = env.grid_values(total / max(n_runs, 1))
-    im = ax.imshow(np.ma.masked_invalid(img), cmap=cmap, interpolation="nearest")
-    r0, c0 = env.cell(env.start_state)
-    ax.text(c0, r0, "S", color="cyan", ha="center", va="center", fontsize=11, weight="bold")
+    title = (
+        f"Fig. 3: subgoals chosen by SMILe, {n_runs} runs x {cfg.skills} skills "
+        "(numbers: counts; S: start)"
+    )
+    im = grid_panel(ax, env, total / max(n_runs, 1), title, fontsize=9)
     for s in range(env.n_states):
         if total[s] > 0:
             r, c = env.cell(s)
@@ -715,33 +305,15 @@ def plot_subgoal_density(cfg: FourRoomConfig, subgoals: list[list[int]], path: P
                 fontsize=7,
             )
     fig.colorbar(im, ax=ax, fraction=0.046, pad=0.03, label="subgoals per development run")
-    ax.set_title(
-        f"Fig. 3: subgoals chosen by SMILe, {n_runs} runs x {cfg.skills} skills "
-        "(numbers: counts; S: start)",
-        fontsize=9,
-    )
-    ax.set_xticks([])
-    ax.set_yticks([])
     for k in range(cfg.skills):
-        a = fig.add_subplot(gs[k % 2, 2 + k // 2])
-        a.imshow(
-            np.ma.masked_invalid(env.grid_values(counts[k])), cmap=cmap, interpolation="nearest"
-        )
-        a.set_title(f"skill {k + 1}", fontsize=8)
-        a.set_xticks([])
-        a.set_yticks([])
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+        grid_panel(fig.add_subplot(gs[k % 2, 2 + k // 2]), env, counts[k], f"skill {k + 1}")
+    save_figure(fig, path)
     return counts
 
 
 def plot_learning_curves(curves: dict[str, Any], episodes: int, path: Path) -> None:
     """Steps per episode (mean over goals and seeds, band: 25-75% of goals) per method."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     x = np.arange(1, episodes + 1)
@@ -759,9 +331,7 @@ def plot_learning_curves(curves: dict[str, Any], episodes: int, path: Path) -> N
         ax.set_xlabel("episode")
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save_figure(fig, path)
 
 
 # --- the experiment ----------------------------------------------------------------------------
@@ -779,13 +349,12 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     jobs = check_jobs(cfg.jobs)
+    backend = Backend(jobs, cfg.progress)
     # 1. development (SMILe: max(seeds, density_runs) runs; Random: seeds runs)
     n_smile = max(cfg.seeds, cfg.density_runs)
-    dev_tasks = [(cfg, "smile", d) for d in range(n_smile)]
-    dev_tasks += [(cfg, "random", d) for d in range(cfg.seeds)]
-    dev = run_tasks(
-        _dev_task, dev_tasks, jobs, desc="development", progress=cfg.progress, chunksize=1
-    )
+    dev_tasks = [("smile", cfg, d, False) for d in range(n_smile)]
+    dev_tasks += [("random", cfg, d, False) for d in range(cfg.seeds)]
+    dev = backend.map(develop, dev_tasks, desc="development", chunksize=1)
     smile_dev = dev[:n_smile]
     random_dev = dev[n_smile:]
     t_dev = time.perf_counter()
@@ -799,45 +368,21 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
             atomic_write_bytes(opt_dir / f"{m}_dev{d}.zip", bytes.fromhex(hx))
     # 2. tasks
     goals = draw_goals(cfg).tolist()
-    tasks = [(d, gi, mi) for d in range(cfg.seeds) for gi in range(cfg.goals) for mi in range(3)]
-    sets = [OptionSet.from_bytes(bytes.fromhex(hx)) for m in option_bytes.values() for hx in m]
-    engine = choose_engine(cfg.engine, lambda: goal_world(cfg, None), sets, label="four-room")
-    if engine["used"] == "compiled":
-        from smile_sb3.engine import warm_up
-
-        warm_up()  # compile once (or load the cache) before the workers start
-        size = max(1, min(256, len(tasks) // (8 * jobs)))
-        batches = [tasks[i : i + size] for i in range(0, len(tasks), size)]
-        res = [
-            r
-            for b in run_tasks(
-                _goal_batch,
-                batches,
-                jobs,
-                initializer=_init_worker,
-                initargs=(cfg, option_bytes, goals),
-                desc="tasks (compiled)",
-                progress=cfg.progress,
-                chunksize=1,
-            )
-            for r in b
-        ]
-    else:
-        res = run_tasks(
-            _goal_task,
-            tasks,
-            jobs,
-            initializer=_init_worker,
-            initargs=(cfg, option_bytes, goals),
-            desc="tasks",
-            progress=cfg.progress,
-        )
+    sets = {(m, d): hx for m, blobs in option_bytes.items() for d, hx in enumerate(blobs)}
+    engine = task_engine(cfg.engine, cfg, sets.values(), "four-room")
+    tasks = [
+        (cfg, None if mi == 0 else (METHODS[mi], d), gi, d, mi)
+        for d in range(cfg.seeds)
+        for gi in range(cfg.goals)
+        for mi in range(3)
+    ]
+    res = run_goal_tasks(backend, tasks, sets, {cfg.map: goals}, {cfg.map: engine["used"]})
     t_tasks = time.perf_counter()
     totals = np.zeros((3, cfg.seeds, cfg.goals), dtype=np.int64)
     lengths = np.zeros((3, cfg.seeds, cfg.goals, cfg.episodes), dtype=np.int64)
     truncated = np.zeros((3, cfg.seeds, cfg.goals), dtype=np.int64)
     decisions = np.zeros((3, cfg.seeds, cfg.goals), dtype=np.int64)
-    for (d, gi, mi), r in zip(tasks, res):
+    for (_, _, gi, d, mi), r in zip(tasks, res):
         totals[mi, d, gi] = r["steps"]
         lengths[mi, d, gi] = r["lengths"]
         truncated[mi, d, gi] = r["truncated"]
@@ -846,15 +391,11 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
     # 3. diffusion times
     diffusion: dict[str, Any] = {}
     if cfg.diffusion:
-        P = FourRoomEnv(cfg.map, cfg.failure_prob).transition_matrix()
-        base = diffusion_times(P, None, cfg.option_cap)
+        base, *rest = diffusion_of(cfg, [None, *option_bytes["random"], *option_bytes["smile"]])
         diffusion["q_learning"] = {u: [v] * cfg.seeds for u, v in base.items()}
-        for m in ("random", "smile"):
-            diffusion[m] = {"primitive": [], "decisions": []}
-            for hx in option_bytes[m]:
-                dt = diffusion_times(P, OptionSet.from_bytes(bytes.fromhex(hx)), cfg.option_cap)
-                for u, v in dt.items():
-                    diffusion[m][u].append(v)
+        for k, m in enumerate(("random", "smile")):
+            chunk = rest[k * cfg.seeds : (k + 1) * cfg.seeds]
+            diffusion[m] = {u: [dt[u] for dt in chunk] for u in ("primitive", "decisions")}
     # 4. curves and summary
     curves = {}
     for mi, m in enumerate(METHODS):
@@ -911,8 +452,7 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
         "development_primitive_steps": int(dev_steps),
         "total_primitive_steps_per_s": (task_steps + dev_steps) / max(t_end - t_start, 1e-9),
     }
-    table = format_table(results)
-    atomic_write_bytes(out / "table.md", table.encode())
+    write_text(out / "table.md", format_table(results))
     atomic_write_bytes(out / "results.json", json.dumps(results, indent=1).encode())
     atomic_write_bytes(out / "timing.json", (json.dumps(timing, indent=1) + "\n").encode())
     return results
@@ -928,15 +468,7 @@ def add_cli(subparsers: Any) -> None:
         "goals), learn many random goals with Q-learning with primitives / random options / "
         "SMILe options, and write results.json, timing.json, table.md and PNG figures to --out.",
     )
-    add_dataclass_args(
-        p,
-        FourRoomConfig,
-        overrides={
-            "tie_break": {"choices": TIE_BREAKS},
-            "engine": {"choices": ENGINES},
-            "option_termination": {"choices": ("auto", "subgoal", "learned")},
-        },
-    )
+    add_dataclass_args(p, FourRoomConfig, overrides=CHOICES)
     p.set_defaults(func=_run_cli)
 
 

@@ -67,6 +67,7 @@ from smile_sb3.experiments._common import (
 )
 from smile_sb3.experiments._engine import ENGINES, check_engine, choose_engine
 from smile_sb3.experiments.compare import summarise
+from smile_sb3.experiments.protocol import apply_initiation
 from smile_sb3.options import OptionSet, atomic_write_bytes
 
 __all__ = [
@@ -535,7 +536,7 @@ def _phase(
             for method, res in (("smile", smile_devs[k]), ("random", random_devs[k])):
                 for init, rule in INITIATIONS.items():
                     opts = OptionSet.from_bytes(bytes.fromhex(res["options"]))
-                    fr._apply_initiation(
+                    apply_initiation(
                         dataclasses.replace(smile_tasks[k][1], initiation=rule), opts
                     )
                     sets[(m, method, term, sk, init, d)] = opts.to_bytes().hex()

@@ -1,0 +1,477 @@
+"""The one protocol under every experiment: develop option sets, run goal tasks, return arrays.
+
+Read top-down:
+
+1. *Development* (:func:`develop`): for a world and a development seed, an option set of
+   SMILe (:func:`develop_smile`, any subgoal rule of :mod:`smile_sb3.discovery` through
+   ``subgoal_rule``) or of the Random baseline (:func:`develop_random`: options to random goal
+   states, learned with SMILe's acquisition in sequence). Each returns a JSON-able record with
+   the option file's bytes (hex).
+2. *Goal tasks* (:func:`run_goal_tasks`): option sets x goals x development seeds, each a fresh
+   task learner from scratch (:func:`learn_goal` on the Python path, :func:`learn_goal_compiled`
+   on the compiled engine, which :func:`task_engine` chooses), seeded from ``(seed, KEY_TASK,
+   dev, goal index, method index)``; the results come back in task order.
+3. *Analysis* (:func:`diffusion_of`): the exact diffusion time of option sets.
+
+Everything here takes :class:`~smile_sb3.experiments.settings.ProtocolSettings` (any
+experiment's config that composes them), never an experiment's config class.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Hashable, Iterable, Mapping, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.wrappers import TimeLimit
+
+from smile_sb3.envs import FourRoomEnv
+from smile_sb3.experiments.analysis import diffusion_times
+from smile_sb3.experiments.runner import Backend, task_seed
+from smile_sb3.experiments.settings import (
+    KEY_DEV_RANDOM,
+    KEY_DEV_SMILE,
+    KEY_GOALS,
+    KEY_RANDOM_SUBGOALS,
+    KEY_REACQUIRE,
+    KEY_TASK,
+    ProtocolSettings,
+    check_engine,
+    check_jobs,
+    task_learner_kwargs,
+)
+from smile_sb3.options import OptionSet
+from smile_sb3.smile import SMILe
+from smile_sb3.tabular import OptionQLearning
+from smile_sb3.wrappers.options_wrapper import OptionsWrapper
+
+__all__ = [
+    "GoalTask",
+    "acquire_in_sequence",
+    "apply_initiation",
+    "choose_engine",
+    "compiled_task",
+    "develop",
+    "develop_random",
+    "develop_smile",
+    "diffusion_of",
+    "draw_goals",
+    "goal_world",
+    "learn_goal",
+    "learn_goal_compiled",
+    "run_goal_tasks",
+    "task_engine",
+]
+
+
+# --- the engine ----------------------------------------------------------------------------------
+def choose_engine(
+    requested: str,
+    make_world: Callable[[], Any],
+    option_sets: Iterable[OptionSet | None],
+    observation: Callable[[int], Any] | None = None,
+    label: str = "experiment",
+) -> dict[str, Any]:
+    """Decide which engine runs the task learners; warn on stderr when falling back.
+
+    Args:
+        requested: the configured engine (``"compiled"`` or ``"python"``).
+        make_world: builds the world (a :class:`~smile_sb3.engine.TabularWorld`) of one task.
+        option_sets: every option set the tasks use (``None`` for primitives only).
+        observation: ``StateIndexer.observation``, to tabulate network options.
+        label: the experiment's name, for the message.
+
+    Returns:
+        ``{"requested": ..., "used": "compiled" | "python", "reason": str | None}``.
+
+    Example:
+        >>> from smile_sb3.engine import TabularWorld
+        >>> from smile_sb3.envs import FourRoomEnv
+        >>> choose_engine("compiled", lambda: TabularWorld.from_env(FourRoomEnv(goal=3)), [None])
+        {'requested': 'compiled', 'used': 'compiled', 'reason': None}
+    """
+    check_engine(requested)
+    if requested == "python":
+        return {"requested": requested, "used": "python", "reason": None}
+    from smile_sb3.engine import OptionArrays, WorldDescriptionError
+
+    reason = None
+    try:
+        world = make_world()
+        for opts in option_sets:
+            OptionArrays(opts, world.n_observations, world.n_actions, observation)
+    except (WorldDescriptionError, TypeError, ValueError) as exc:
+        reason = f"{type(exc).__name__}: {exc}"
+    if reason is None:
+        return {"requested": requested, "used": "compiled", "reason": None}
+    print(
+        f"{label}: the compiled engine cannot run these tasks ({reason}); falling back to the "
+        "Python path (OptionsWrapper + OptionQLearning)",
+        file=sys.stderr,
+    )
+    return {"requested": requested, "used": "python", "reason": reason}
+
+
+def task_engine(
+    requested: str, cfg: ProtocolSettings, option_sets: Iterable[str], label: str
+) -> dict[str, Any]:
+    """:func:`choose_engine` for the Four-Room goal tasks of ``cfg`` with the option sets
+    ``option_sets`` (option files' bytes, hex)."""
+    return choose_engine(
+        requested,
+        lambda: goal_world(cfg, None),
+        [OptionSet.from_bytes(bytes.fromhex(h)) for h in option_sets],
+        label=label,
+    )
+
+
+# --- development ---------------------------------------------------------------------------------
+class _UniformStart(gym.Wrapper[Any, Any, Any, Any]):
+    """Each reset starts in a uniformly random free cell (seeded by ``reset(seed=...)``)."""
+
+    def __init__(self, env: FourRoomEnv) -> None:
+        super().__init__(env)
+        self._rng = np.random.default_rng(0)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        start = int(self._rng.integers(self.env.unwrapped.n_states))  # type: ignore[attr-defined]
+        return self.env.reset(seed=seed, options={**(options or {}), "start": start})
+
+
+def dev_env(cfg: ProtocolSettings, uniform_start: bool = False) -> TimeLimit[Any, Any]:
+    base = FourRoomEnv(cfg.map, cfg.failure_prob)
+    env: gym.Env[Any, Any] = _UniformStart(base) if uniform_start else base
+    return TimeLimit(env, cfg.dev_episode_steps)
+
+
+def acquire_in_sequence(
+    cfg: ProtocolSettings, subgoals: list[int], key: int, dev: int
+) -> tuple[SMILe, int]:
+    """Learn one option per subgoal with ``SMILe.acquire``, each added before the next."""
+    from smile_sb3.smile import IterationRecord
+
+    agent = SMILe(
+        dev_env(cfg, uniform_start=cfg.acquisition_start == "uniform"),
+        seed=task_seed(cfg.seed, key, dev),
+        **cfg.smile_arguments(),
+    )
+    steps = 0
+    for k, sg in enumerate(subgoals):
+        rec = IterationRecord(iteration=k, subgoal=int(sg))
+        opt = agent.acquire(int(sg), task_seed(cfg.seed, key, dev, k + 1), rec)
+        agent.options.add(opt)
+        agent.records.append(rec)
+        steps += rec.steps.get("acquisition_primitive", 0)
+    return agent, steps
+
+
+def free_goals(cfg: ProtocolSettings, env: FourRoomEnv) -> np.ndarray:
+    states = np.arange(env.n_states)
+    if cfg.goal_set == "nonstart":
+        states = states[states != env.start_state]
+    return states
+
+
+def draw_goals(cfg: ProtocolSettings) -> np.ndarray:
+    """The task goals: ``cfg.goals`` states drawn uniformly (with replacement) from the goal set.
+
+    Returns:
+        int array of shape ``(cfg.goals,)``.
+    """
+    env = FourRoomEnv(cfg.map, cfg.failure_prob)
+    rng = np.random.default_rng(task_seed(cfg.seed, KEY_GOALS))
+    return rng.choice(free_goals(cfg, env), size=cfg.goals, replace=True).astype(np.int64)
+
+
+def develop_smile(cfg: ProtocolSettings, dev: int, until_flat: bool = False) -> dict[str, Any]:
+    """SMILe development run ``dev``: ``cfg.skills`` options on the task-free Four-Room.
+
+    With ``until_flat=True`` SMILe develops until its interest function flattens, at most
+    ``cfg.skills`` options (``SMILe.develop(None, max_skills=cfg.skills)``).
+
+    Returns:
+        a JSON-able dict: ``subgoals``, per-iteration ``records`` summary, development
+        primitive steps, and ``options`` (the option file's bytes, hex-encoded).
+    """
+    agent = SMILe(
+        dev_env(cfg), seed=task_seed(cfg.seed, KEY_DEV_SMILE, dev), **cfg.smile_arguments()
+    )
+    if until_flat:
+        options = agent.develop(None, max_skills=cfg.skills)
+    else:
+        options = agent.develop(cfg.skills)
+    steps = sum(
+        r.steps.get("babbling_primitive", 0) + r.steps.get("acquisition_primitive", 0)
+        for r in agent.records
+    )
+    if cfg.acquisition_start == "uniform":  # keep the subgoals, re-learn the options
+        again, more = acquire_in_sequence(cfg, options.subgoals, KEY_REACQUIRE, dev)
+        options = again.options
+        steps += more
+    options = apply_initiation(cfg, options)
+    return {
+        "dev": dev,
+        "seed": agent.seed,
+        "subgoals": options.subgoals,
+        "initiation_sizes": [int(o.initiation.sum()) for o in options],
+        "flattened": agent.flattened,
+        "primitive_steps": int(steps),
+        "repeated_babbling": [r.repeated_babbling for r in agent.records],
+        "options": options.to_bytes().hex(),
+    }
+
+
+def develop_random(cfg: ProtocolSettings, dev: int) -> dict[str, Any]:
+    """Random baseline ``dev``: options to ``cfg.skills`` distinct random goal states.
+
+    Each option is learned with ``SMILe.acquire`` (the same acquisition procedure, budget and
+    initiation-set rule as SMILe's) and added before the next one is learned, so that later
+    options may call earlier ones. Subgoals are drawn from the task goal set.
+
+    Returns:
+        the same keys as :func:`develop_smile`.
+    """
+    env = FourRoomEnv(cfg.map, cfg.failure_prob)
+    rng = np.random.default_rng(task_seed(cfg.seed, KEY_RANDOM_SUBGOALS, dev))
+    subgoals = rng.choice(free_goals(cfg, env), size=cfg.skills, replace=False)
+    agent, steps = acquire_in_sequence(cfg, subgoals.tolist(), KEY_DEV_RANDOM, dev)
+    apply_initiation(cfg, agent.options)
+    return {
+        "dev": dev,
+        "seed": agent.seed,
+        "subgoals": agent.options.subgoals,
+        "initiation_sizes": [int(o.initiation.sum()) for o in agent.options],
+        "flattened": False,
+        "primitive_steps": int(steps),
+        "repeated_babbling": [],
+        "options": agent.options.to_bytes().hex(),
+    }
+
+
+def apply_initiation(cfg: ProtocolSettings, options: OptionSet) -> OptionSet:
+    """With ``cfg.initiation == "all"``, let every option start anywhere but at its subgoal."""
+    if cfg.initiation == "all":
+        for o in options:
+            o.initiation = np.ones(o.n_states, dtype=bool)
+            o.initiation[o.subgoal] = False
+    return options
+
+
+def develop(task: tuple[str, ProtocolSettings, int, bool]) -> dict[str, Any]:
+    """One development task ``(kind, settings, dev, until_flat)``: :func:`develop_smile`
+    (``kind == "smile"``) or :func:`develop_random`."""
+    kind, cfg, dev, flat = task
+    if kind == "smile":
+        return develop_smile(cfg, dev, until_flat=flat)
+    return develop_random(cfg, dev)
+
+
+# --- goal tasks ----------------------------------------------------------------------------------
+def learn_goal(
+    cfg: ProtocolSettings, options: OptionSet | None, goal: int, seed: int
+) -> dict[str, Any]:
+    """One task: Q-learning from scratch for ``cfg.episodes`` episodes towards ``goal``.
+
+    Returns:
+        ``{"steps": total primitive steps, "lengths": primitive steps per episode,
+        "truncated": episodes cut by the step cap, "decisions": total decisions}``.
+    """
+    base = FourRoomEnv(cfg.map, cfg.failure_prob, goal=int(goal))
+    inner: Any = TimeLimit(base, cfg.step_cap) if cfg.step_cap > 0 else base
+    env = OptionsWrapper(inner, options, gamma=cfg.gamma, max_option_steps=cfg.option_cap)
+    model = OptionQLearning(
+        env,
+        learning_rate=cfg.learning_rate,
+        exploration_rate=cfg.exploration_rate,
+        gamma=cfg.gamma,
+        seed=seed,
+        **task_learner_kwargs(cfg),
+    )
+    model.learn(2**62, max_episodes=cfg.episodes, log_interval=0)
+    lengths = list(model.episode_lengths)
+    cap = cfg.step_cap
+    return {
+        "steps": int(model.num_primitive_steps),
+        "lengths": lengths,
+        "truncated": sum(1 for x in lengths if cap > 0 and x >= cap),
+        "decisions": int(model.num_timesteps),
+    }
+
+
+def goal_world(cfg: ProtocolSettings, goal: int | None) -> Any:
+    """The :class:`~smile_sb3.engine.TabularWorld` of the task with ``goal`` (``None``: none)."""
+    from smile_sb3.engine import TabularWorld
+
+    return TabularWorld.from_env(FourRoomEnv(cfg.map, cfg.failure_prob, goal=goal))
+
+
+def compiled_task(
+    cache: dict[str, Any], cfg: ProtocolSettings, key: Any, options: OptionSet | None, goal: int
+) -> tuple[Any, Any]:
+    """The world of the task with ``goal`` and the option arrays of ``options`` on the compiled
+    engine, cached in a worker's ``cache``: one base world per map (its dynamics), the arrays
+    per ``key`` (an option set's name), one world per ``(map, goal)`` (the base, rewarded at
+    ``goal``).
+
+    Returns:
+        ``(world, arrays)`` for :func:`learn_goal_compiled`.
+
+    Example:
+        >>> cache: dict = {}
+        >>> world, arrays = compiled_task(cache, ProtocolSettings(map="10x10"), "q", None, 5)
+        >>> compiled_task(cache, ProtocolSettings(map="10x10"), "q", None, 5)[0] is world
+        True
+    """
+    from smile_sb3.engine import OptionArrays
+
+    bases = cache.setdefault("bases", {})
+    base = bases.get(cfg.map)
+    if base is None:
+        base = bases[cfg.map] = goal_world(cfg, None)
+    arrays_by_key = cache.setdefault("arrays", {})
+    arrays = arrays_by_key.get(key)
+    if arrays is None:
+        arrays = arrays_by_key[key] = OptionArrays(options, base.n_observations, base.n_actions)
+    worlds = cache.setdefault("worlds", {})
+    world = worlds.get((cfg.map, goal))
+    if world is None:
+        env = FourRoomEnv(cfg.map, cfg.failure_prob, goal=goal)
+        world = worlds[(cfg.map, goal)] = base.with_env_task(env)
+    return world, arrays
+
+
+def learn_goal_compiled(
+    cfg: ProtocolSettings, options: Any, world: Any, seed: int
+) -> dict[str, Any]:
+    """:func:`learn_goal` on the compiled engine: the same task, the same returned keys.
+
+    Args:
+        cfg: the configuration.
+        options: the :class:`~smile_sb3.engine.OptionArrays` (or ``OptionSet`` / ``None``).
+        world: the task's :class:`~smile_sb3.engine.TabularWorld` (its goal).
+        seed: the task's seed.
+    """
+    from smile_sb3.engine import CompiledQLearning
+
+    model = CompiledQLearning(
+        world,
+        options,
+        learning_rate=cfg.learning_rate,
+        exploration_rate=cfg.exploration_rate,
+        gamma=cfg.gamma,
+        seed=seed,
+        max_option_steps=cfg.option_cap,
+        step_cap=cfg.step_cap or None,
+        **task_learner_kwargs(cfg),
+    )
+    model.learn(cfg.episodes)
+    lengths = model.episode_lengths.tolist()
+    cap = cfg.step_cap
+    return {
+        "steps": int(model.num_primitive_steps),
+        "lengths": lengths,
+        "truncated": sum(1 for x in lengths if cap > 0 and x >= cap),
+        "decisions": int(model.num_timesteps),
+    }
+
+
+GoalTask = tuple[ProtocolSettings, Hashable, int, int, int]
+"""``(settings, option-set key or None, goal index, development seed, method index)``."""
+
+_WORKER: dict[str, Any] = {}
+_KEEP: dict[str, Callable[[dict[str, Any]], Any]] = {
+    "all": lambda r: r,
+    "steps": lambda r: int(r["steps"]),
+    "parts": lambda r: (
+        int(r["steps"]),
+        int(r["lengths"][0]),
+        int(sum(r["lengths"][1:10])),
+        int(sum(r["lengths"][-10:])),
+    ),
+}
+"""What a goal task sends back: its whole record, its total steps, or ``(steps, episode 1, sum
+of episodes 2-10, sum of the last 10 episodes)``."""
+
+
+def _install(
+    sets: Mapping[Any, str], goals: dict[str, list[int]], engines: dict[str, str], keep: str
+) -> None:
+    """Install the shared read-only data of the task workers (once per process)."""
+    _WORKER.clear()
+    _WORKER["sets"] = {k: OptionSet.from_bytes(bytes.fromhex(v), str(k)) for k, v in sets.items()}
+    _WORKER.update(goals=goals, engines=engines, keep=_KEEP[keep])
+
+
+def _goal_batch(batch: list[GoalTask]) -> list[Any]:
+    out = []
+    for cfg, key, gi, dev, mi in batch:
+        seed = task_seed(cfg.seed, KEY_TASK, dev, gi, mi)
+        goal = int(_WORKER["goals"][cfg.map][gi])
+        options = None if key is None else _WORKER["sets"][key]
+        if _WORKER["engines"][cfg.map] == "compiled":
+            world, arrays = compiled_task(_WORKER, cfg, (cfg.map, key), options, goal)
+            res = learn_goal_compiled(cfg, arrays, world, seed)
+        else:
+            res = learn_goal(cfg, options, goal, seed)
+        out.append(_WORKER["keep"](res))
+    return out
+
+
+def run_goal_tasks(
+    backend: Backend,
+    tasks: Sequence[GoalTask],
+    sets: Mapping[Any, str],
+    goals: dict[str, list[int]],
+    engines: dict[str, str],
+    *,
+    keep: str = "all",
+    desc: str = "tasks",
+) -> list[Any]:
+    """Run the goal tasks on ``backend``; their results (``keep``) in task order.
+
+    Args:
+        backend: where they run (a local process pool or Ray).
+        tasks: ``(settings, set key, goal index, dev, method index)``; a key ``None`` is
+            primitives only.
+        sets: the option files' bytes (hex) of every key the tasks name.
+        goals: the goal states of each map.
+        engines: ``"compiled"`` or ``"python"`` per map (:func:`task_engine`).
+        keep: ``"all"`` (``learn_goal``'s dict), ``"steps"`` or ``"parts"``.
+        desc: progress bar label.
+    """
+    if "compiled" in engines.values():
+        from smile_sb3.engine import warm_up
+
+        warm_up()  # compile once (or load the cache) before the workers start
+    size = max(1, min(256, len(tasks) // (8 * check_jobs(backend.jobs))))
+    batches = [list(tasks[i : i + size]) for i in range(0, len(tasks), size)]
+    done = backend.map(
+        _goal_batch,
+        batches,
+        initializer=_install,
+        initargs=(sets, goals, engines, keep),
+        desc=desc,
+        chunksize=1,
+    )
+    return [r for b in done for r in b]
+
+
+# --- analysis ------------------------------------------------------------------------------------
+def diffusion_of(
+    cfg: ProtocolSettings, option_sets: Sequence[str | None]
+) -> list[dict[str, float]]:
+    """The exact diffusion times (:func:`~smile_sb3.experiments.analysis.diffusion_times`) of
+    each option set (bytes as hex; ``None``: primitives only) on ``cfg``'s Four-Room."""
+    P = FourRoomEnv(cfg.map, cfg.failure_prob).transition_matrix()
+    return [
+        diffusion_times(
+            P, None if h is None else OptionSet.from_bytes(bytes.fromhex(h)), cfg.option_cap
+        )
+        for h in option_sets
+    ]

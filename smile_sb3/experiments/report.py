@@ -1,0 +1,83 @@
+"""The experiments' reports: markdown cells and tables, and the pieces of their figures.
+
+Each experiment keeps the layout of its own tables and figures; the pieces they share live here:
+a bootstrap interval as a markdown cell (:func:`ci_cell`), a markdown table (:func:`table`),
+matplotlib without a display (:func:`pyplot`), a figure written and closed
+(:func:`save_figure`), and a Four-Room map coloured by per-cell counts (:func:`grid_panel`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["ci_cell", "grid_panel", "pyplot", "save_figure", "table", "write_text"]
+
+
+def ci_cell(value: float, ci: Sequence[float], spec: str = ".3f") -> str:
+    """``value [low, high]`` with the format ``spec``.
+
+    Example:
+        >>> ci_cell(0.5, [0.25, 0.75])
+        '0.500 [0.250, 0.750]'
+    """
+    return f"{value:{spec}} [{ci[0]:{spec}}, {ci[1]:{spec}}]"
+
+
+def table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> list[str]:
+    """The lines of a markdown table.
+
+    Example:
+        >>> print("\\n".join(table(["a", "b"], [[1, 2]])))
+        | a | b |
+        |---|---|
+        | 1 | 2 |
+    """
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return lines
+
+
+def write_text(path: Path, text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` atomically."""
+    from smile_sb3.options import atomic_write_bytes
+
+    atomic_write_bytes(path, text.encode())
+
+
+def pyplot() -> Any:
+    """``matplotlib.pyplot`` on the Agg backend (no display needed)."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save_figure(fig: Any, path: Path, dpi: int = 110) -> str:
+    """Lay out, write and close ``fig``; return the file name."""
+    plt = pyplot()
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path.name
+
+
+def grid_panel(ax: Any, env: Any, values: np.ndarray, title: str, fontsize: int = 8) -> Any:
+    """Draw per-state ``values`` on ``env``'s map (walls dark), the start marked ``S``."""
+    import matplotlib
+
+    cmap = matplotlib.colormaps["magma"].with_extremes(bad="#1b3a5c")
+    im = ax.imshow(
+        np.ma.masked_invalid(env.grid_values(values)), cmap=cmap, interpolation="nearest"
+    )
+    r0, c0 = env.cell(env.start_state)
+    ax.text(c0, r0, "S", color="cyan", ha="center", va="center", fontsize=fontsize)
+    ax.set_title(title, fontsize=fontsize)
+    ax.set_xticks([])
+    ax.set_yticks([])
+    return im

@@ -1,0 +1,527 @@
+"""The experiments' settings: one dataclass per concern, each field declared and documented once.
+
+The ground floor of :mod:`smile_sb3.experiments` (it imports no other room of it). An
+experiment's config (``FourRoomConfig``, ``CompareConfig``, ``SweepConfig``,
+``PlayworldConfig``) is composed of these settings by inheritance, adds the fields that are its
+own, and sets its own defaults of inherited fields with :func:`with_defaults` (the field keeps
+its one declaration and its one docstring). ``FIELD_ORDER`` (a class variable of each config)
+is the order of its command-line options and of the ``config`` of its ``results.json``.
+
+- :class:`RunSettings`: where and how an experiment runs (jobs, out, progress, engine);
+- :class:`BudgetSettings`: development seeds and the babbling / acquisition budget;
+- :class:`GoalSettings`, :class:`SetSettings`: the Table 1 task protocol (goals, episodes,
+  base seed, options per set);
+- :class:`FigureSettings`, :class:`DiffusionSettings`: what the report draws and computes;
+- :class:`TaskLearnerSettings`: the task learners (``OptionQLearning`` or its compiled twin);
+- :class:`SkillSettings`: the skill acquisition shared by both worlds;
+- :class:`ProtocolSettings`: everything :mod:`~smile_sb3.experiments.protocol` reads to develop
+  Four-Room option sets and run Four-Room goal tasks.
+
+Also here, because the lower rooms read them: the method names (:data:`METHODS`), the keys of
+the seed sequences (``KEY_*``), the engine choice values, the option-termination resolution
+(:func:`option_termination_argument`, the one place ``"auto"`` is resolved) and the generator
+of command-line options from a config (:func:`add_dataclass_args`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import dataclasses
+import inspect
+import itertools
+import json
+import os
+import textwrap
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Any, TypeVar
+
+import numpy as np
+
+from smile_sb3.discovery import SUBGOAL_RULES
+from smile_sb3.envs import FourRoomEnv
+from smile_sb3.tabular import DEFAULT_MECHANISMS, PAPER_LITERAL, TIE_BREAKS
+
+__all__ = [
+    "ENGINES",
+    "METHODS",
+    "BudgetSettings",
+    "DiffusionSettings",
+    "FigureSettings",
+    "GoalSettings",
+    "ProtocolSettings",
+    "RunSettings",
+    "SetSettings",
+    "SkillSettings",
+    "TaskLearnerSettings",
+    "add_dataclass_args",
+    "check_engine",
+    "check_ints",
+    "check_jobs",
+    "dataclass_field_docs",
+    "dataclass_from_args",
+    "option_termination_argument",
+    "results_config",
+    "split_list",
+    "task_learner_kwargs",
+    "with_defaults",
+]
+
+T = TypeVar("T")
+
+METHODS = ("q_learning", "random", "smile")
+"""The three learners of Table 1, in the paper's order."""
+Q = "q_learning"
+
+# keys of the seed sequences (constants, so that seeds never depend on run order)
+KEY_GOALS = 1
+KEY_DEV_SMILE = 2
+KEY_DEV_RANDOM = 3
+KEY_RANDOM_SUBGOALS = 4
+KEY_TASK = 5
+KEY_BOOT = 6
+KEY_REACQUIRE = 7
+KEY_BOOT_RULES = 11
+"""The bootstrap key of the subgoal-rule comparison and the sweep."""
+
+ENGINES = ("compiled", "python")
+"""The values of the experiments' ``engine`` field (``--engine``)."""
+OPTION_TERMINATIONS = ("auto", "subgoal", "learned")
+
+
+# --- checks --------------------------------------------------------------------------------------
+def check_jobs(jobs: int) -> int:
+    """Validate a ``--jobs`` value: ``>= 1``, or ``0`` / negative for "all CPUs".
+
+    Returns:
+        the number of worker processes to use.
+    """
+    if isinstance(jobs, bool) or not isinstance(jobs, (int, np.integer)):
+        raise TypeError(f"jobs must be an int, got {jobs!r}")
+    if jobs <= 0:
+        return max(1, os.cpu_count() or 1)
+    return int(jobs)
+
+
+def check_engine(value: Any) -> str:
+    """Return ``value`` if it is one of :data:`ENGINES`; raise ``ValueError`` otherwise.
+
+    Example:
+        >>> check_engine("python")
+        'python'
+    """
+    if value not in ENGINES:
+        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {value!r}")
+    return str(value)
+
+
+def check_ints(obj: Any, names: Iterable[str], minimum: int) -> None:
+    """Raise ``ValueError`` naming the first of the fields ``names`` not an int ``>= minimum``."""
+    for name in names:
+        v = getattr(obj, name)
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < minimum:
+            raise ValueError(f"{name} must be an integer >= {minimum}, got {v!r}")
+
+
+def split_list(text: str) -> tuple[str, ...]:
+    """The items of a comma-separated list, stripped, empty ones dropped.
+
+    Example:
+        >>> split_list(" a, b,,c ")
+        ('a', 'b', 'c')
+    """
+    return tuple(t.strip() for t in str(text).split(",") if t.strip())
+
+
+def task_learner_kwargs(cfg: Any) -> dict[str, Any]:
+    """``OptionQLearning`` keyword arguments of an experiment's task learners.
+
+    Reads the config's ``interrupt``, ``intra_option``, ``tie_break`` and ``paper_literal``
+    fields (``paper_literal=True`` gives the paper's SMDP Q-learning with random ties, whatever
+    the other three say) and raises ``ValueError`` naming a bad one.
+
+    Example:
+        >>> from types import SimpleNamespace as NS
+        >>> task_learner_kwargs(NS(interrupt=True, intra_option=True, tie_break="primitives",
+        ...                        paper_literal=True))
+        {'interrupt': False, 'intra_option': False, 'tie_break': 'random'}
+    """
+    for name in ("interrupt", "intra_option", "paper_literal"):
+        v = getattr(cfg, name)
+        if not isinstance(v, bool):
+            raise ValueError(f"{name} must be True or False, got {v!r}")
+    if cfg.tie_break not in TIE_BREAKS:
+        raise ValueError(f"tie_break must be one of {', '.join(TIE_BREAKS)}, got {cfg.tie_break!r}")
+    if cfg.paper_literal:
+        return dict(PAPER_LITERAL)
+    return {
+        "interrupt": cfg.interrupt,
+        "intra_option": cfg.intra_option,
+        "tie_break": cfg.tie_break,
+    }
+
+
+def option_termination_argument(option_termination: str, paper_literal: bool) -> str | None:
+    """The ``option_termination`` argument of :class:`~smile_sb3.SMILe` for a config's value.
+
+    ``"auto"`` is the paper's ``"subgoal"`` with ``paper_literal``, and otherwise ``None``:
+    SMILe's own default (``"learned"`` with the tabular skill learner), resolved by SMILe alone.
+
+    Example:
+        >>> option_termination_argument("auto", True), option_termination_argument("auto", False)
+        ('subgoal', None)
+    """
+    if option_termination not in OPTION_TERMINATIONS:
+        raise ValueError(
+            f"option_termination must be 'auto', 'subgoal' or 'learned', got {option_termination!r}"
+        )
+    if option_termination != "auto":
+        return option_termination
+    return "subgoal" if paper_literal else None
+
+
+# --- the settings --------------------------------------------------------------------------------
+@dataclass
+class RunSettings:
+    """Where and how an experiment runs; none of these changes its results."""
+
+    jobs: int = 1
+    """worker processes (0: all CPUs); results do not depend on it"""
+    out: str = "runs/experiment"
+    """output folder"""
+    progress: bool = True
+    """show progress bars"""
+    engine: str = "compiled"
+    """task learners: 'compiled' (the numba engine, smile_sb3.engine; falls back to 'python' with
+    a message if it cannot run them) or 'python' (OptionsWrapper + OptionQLearning, the
+    reference); the same learner, results equal in distribution, not bit for bit"""
+
+
+@dataclass
+class BudgetSettings:
+    """Development seeds and SMILe's babbling and acquisition budget."""
+
+    seeds: int = 5
+    """development seeds (independent runs, each with its own option set; confidence intervals
+    across them)"""
+    babbling_episodes: int = 50
+    """episodes per babbling phase (SMILe's default)"""
+    acquisition_episodes: int = 200
+    """episodes of one skill acquisition, SMILe's and the baselines' (SMILe's default)"""
+
+
+@dataclass
+class GoalSettings:
+    """The Table 1 tasks: random goals, each learned from scratch."""
+
+    goals: int = 1000
+    """random goal states per map (the paper: 1000)"""
+    episodes: int = 100
+    """learning episodes per goal (the paper: 100)"""
+
+
+@dataclass
+class SetSettings:
+    """The option sets of the Table 1 protocol."""
+
+    seed: int = 0
+    """base seed: every other seed (goals, development, tasks) is derived from it with
+    np.random.SeedSequence"""
+    skills: int = 4
+    """options per set (the paper: 4)"""
+
+
+@dataclass
+class FigureSettings:
+    """Whether the report draws its figures."""
+
+    figures: bool = True
+    """draw the PNG figures"""
+
+
+@dataclass
+class DiffusionSettings:
+    """Whether the report computes diffusion times."""
+
+    diffusion: bool = True
+    """compute the exact diffusion time of every option set"""
+
+
+@dataclass
+class TaskLearnerSettings:
+    """The task learners (``OptionQLearning`` or ``CompiledQLearning``) with the paper's values."""
+
+    learning_rate: float = 0.6
+    """alpha of the task learners (the paper's Playworld value)"""
+    exploration_rate: float = 0.2
+    """epsilon of the task learners (the paper's Playworld value)"""
+    interrupt: bool = DEFAULT_MECHANISMS["interrupt"]
+    """task learners: interrupt options where another action is worth more (Sutton et al. 5)"""
+    intra_option: bool = DEFAULT_MECHANISMS["intra_option"]
+    """task learners: learn from the primitive steps inside options (Macro-Q, intra-option)"""
+    tie_break: str = DEFAULT_MECHANISMS["tie_break"]
+    """task learners: greedy ties 'random', 'primitives' (primitives first) or 'first'"""
+    paper_literal: bool = False
+    """task learners: the paper's SMDP Q-learning with random ties (overrides the three above);
+    in Four-Room with option_termination 'auto' also the paper's option termination (at the
+    subgoal only)"""
+    gamma: float = 0.95
+    """discount of the task learners, of option rewards and of SMILe (the paper's value)"""
+
+
+@dataclass
+class SkillSettings:
+    """SMILe's skill acquisition, in both worlds."""
+
+    acquisition_episode_steps: int = 200
+    """decisions per acquisition episode, at most (SMILe's default)"""
+    max_option_steps: int = 1000
+    """cap on one option execution in primitive steps, in development and tasks (SMILe's
+    default; in Four-Room 0: none)"""
+    subgoal_rule: str = "smile"
+    """how SMILe chooses subgoals (smile_sb3.discovery): smile (Eq. 1-2, the paper),
+    betweenness, eigenoptions, covering, random, hallways (a Four-Room oracle)"""
+
+
+@dataclass
+class ProtocolSettings(
+    TaskLearnerSettings, SkillSettings, SetSettings, GoalSettings, BudgetSettings
+):
+    """What :mod:`~smile_sb3.experiments.protocol` reads: the Four-Room world, SMILe's
+    development, the option sets, the goal tasks and their learners."""
+
+    step_cap: int = 1000
+    """TimeLimit of one task episode in primitive steps (0: none); 1000 as smile_sb3/FourRoom-v0"""
+    goal_set: str = "nonstart"
+    """goal distribution: 'nonstart' (uniform over free cells other than the start) or 'all'"""
+    map: str = "13x13"
+    """Four-Room map: '13x13' (Sutton, Precup & Singh 1999), '10x10' or an ASCII map"""
+    failure_prob: float = 0.3
+    """probability that an action fails (the paper: 0.3)"""
+    dev_episode_steps: int = 1000
+    """TimeLimit of the task-free development env (as smile_sb3/FourRoom-v0)"""
+    acquisition_start_walk: int = 50
+    """SMILe and Random: max random-walk steps before each acquisition episode (SMILe default)"""
+    initiation_coverage: float = 0.9
+    """SMILe and Random: initiation set = most-visited states holding this share of visits"""
+    acquisition_start: str = "reset"
+    """SMILe and Random: where acquisition episodes start: 'reset' (the start corner, then the
+    random walk; SMILe's procedure) or 'uniform' (a uniformly random free cell; a side
+    experiment: SMILe's subgoals are kept and their options re-learned from such starts)"""
+    initiation: str = "learned"
+    """initiation sets in the tasks: 'learned' (SMILe's rule) or 'all' (every state but the
+    subgoal; a side experiment, applied after development)"""
+    interest_gamma: float = 0.9
+    """SMILe: gamma of the global interest, Eq. 2 (SMILe's default)"""
+    local_interest: str = "smile"
+    """SMILe: local interest measure: smile (Eq. 1), entropy or controllability"""
+    option_termination: str = "auto"
+    """SMILe and Random options: 'learned' (beta = 1 also where the acquisition learned no
+    value; the sweep's choice), 'subgoal' (the paper) or 'auto' (SMILe's default, or subgoal
+    with paper_literal)"""
+    smile_kwargs: dict[str, Any] = field(default_factory=dict)
+    """other SMILe constructor arguments, e.g. {"min_prominence": 0.01}"""
+
+    def validate(self) -> None:
+        """Raise ``ValueError`` naming the first bad field."""
+        check_ints(self, ("goals", "seeds", "episodes", "skills", "dev_episode_steps"), 1)
+        check_ints(self, ("seed", "step_cap", "max_option_steps"), 0)
+        task_learner_kwargs(self)
+        if self.acquisition_start not in ("reset", "uniform"):
+            raise ValueError(
+                f"acquisition_start must be 'reset' or 'uniform', got {self.acquisition_start!r}"
+            )
+        option_termination_argument(self.option_termination, self.paper_literal)
+        if self.initiation not in ("learned", "all"):
+            raise ValueError(f"initiation must be 'learned' or 'all', got {self.initiation!r}")
+        if self.subgoal_rule not in SUBGOAL_RULES:
+            raise ValueError(
+                f"subgoal_rule must be one of {sorted(SUBGOAL_RULES)}, got {self.subgoal_rule!r}"
+            )
+        if self.goal_set not in ("nonstart", "all"):
+            raise ValueError(f"goal_set must be 'nonstart' or 'all', got {self.goal_set!r}")
+        if not 0.0 < self.learning_rate <= 1.0:
+            raise ValueError(f"learning_rate must lie in (0, 1], got {self.learning_rate}")
+        if not 0.0 <= self.exploration_rate <= 1.0:
+            raise ValueError(f"exploration_rate must lie in [0, 1], got {self.exploration_rate}")
+        if not 0.0 <= self.gamma < 1.0:
+            raise ValueError(f"gamma must lie in [0, 1), got {self.gamma}")
+        if not isinstance(self.smile_kwargs, dict):
+            raise ValueError(f"smile_kwargs must be a dict, got {self.smile_kwargs!r}")
+        n_free = FourRoomEnv(self.map).n_states  # ValueError on a bad map
+        if self.skills > n_free - 1:
+            raise ValueError(f"skills must be < {n_free} (free cells), got {self.skills}")
+
+    def smile_arguments(self) -> dict[str, Any]:
+        """Keyword arguments of :class:`~smile_sb3.SMILe` (development and Random options)."""
+        kw: dict[str, Any] = {
+            "babbling_episodes": self.babbling_episodes,
+            "acquisition_episodes": self.acquisition_episodes,
+            "acquisition_episode_steps": self.acquisition_episode_steps,
+            "acquisition_start_walk": self.acquisition_start_walk,
+            "initiation_coverage": self.initiation_coverage,
+            "interest_gamma": self.interest_gamma,
+            "local_interest": self.local_interest,
+            "subgoal_rule": self.subgoal_rule,
+            "learning_rate": self.learning_rate,
+            "exploration_rate": self.exploration_rate,
+            "gamma": self.gamma,
+            "max_option_steps": self.option_cap,
+            "option_termination": option_termination_argument(
+                self.option_termination, self.paper_literal
+            ),
+        }
+        kw.update(self.smile_kwargs)
+        return kw
+
+    @property
+    def option_cap(self) -> int | None:
+        """``max_option_steps`` as OptionsWrapper takes it (``None`` for 0)."""
+        return self.max_option_steps or None
+
+
+# --- configs as command lines (cleanRL style) ----------------------------------------------------
+def with_defaults(**defaults: Any) -> Callable[[type[T]], type[T]]:
+    """Class decorator (under ``@dataclass``): this config's defaults of inherited fields.
+
+    The field keeps its declaration, type, place and docstring in the settings class that
+    declares it; only its default changes here.
+
+    Example:
+        >>> @dataclass
+        ... @with_defaults(out="runs/demo")
+        ... class Demo(RunSettings):
+        ...     pass
+        >>> Demo().out, RunSettings().out
+        ('runs/demo', 'runs/experiment')
+    """
+
+    def deco(cls: type[T]) -> type[T]:
+        own = dict(inspect.get_annotations(cls))
+        for name, value in defaults.items():
+            base = next(
+                (c for c in cls.__mro__[1:] if name in getattr(c, "__dataclass_fields__", {})),
+                None,
+            )
+            if base is None:
+                raise TypeError(f"with_defaults: {cls.__name__} inherits no field {name!r}")
+            own[name] = base.__dataclass_fields__[name].type  # type: ignore[attr-defined]
+            setattr(cls, name, value)
+        cls.__annotations__ = own
+        return cls
+
+    return deco
+
+
+def dataclass_field_docs(cls: type) -> dict[str, str]:
+    """The one-line docstrings written under the fields of a dataclass and of its bases.
+
+    Example:
+        >>> sorted(dataclass_field_docs(FigureSettings).items())
+        [('figures', 'draw the PNG figures')]
+    """
+    docs: dict[str, str] = {}
+    for klass in reversed(cls.__mro__):
+        try:
+            src = textwrap.dedent(inspect.getsource(klass))
+        except (OSError, TypeError):
+            continue
+        tree = ast.parse(src)
+        body = next((n.body for n in tree.body if isinstance(n, ast.ClassDef)), [])
+        for a, b in itertools.pairwise(body):
+            if (
+                isinstance(a, ast.AnnAssign)
+                and isinstance(a.target, ast.Name)
+                and isinstance(b, ast.Expr)
+                and isinstance(b.value, ast.Constant)
+                and isinstance(b.value.value, str)
+            ):
+                docs[a.target.id] = " ".join(b.value.value.split())
+    return docs
+
+
+def _field_order(cls: type) -> list[str]:
+    order = getattr(cls, "FIELD_ORDER", None)
+    return list(order) if order else [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
+
+
+def results_config(cfg: Any, drop: Iterable[str]) -> dict[str, Any]:
+    """The fields of ``cfg`` that determine its results, in its ``FIELD_ORDER``."""
+    d = dataclasses.asdict(cfg)
+    skipped = set(drop)
+    return {k: d[k] for k in _field_order(type(cfg)) if k not in skipped}
+
+
+def add_dataclass_args(
+    parser: Any,
+    cls: type,
+    skip: Iterable[str] = (),
+    *,
+    only: Iterable[str] | None = None,
+    overrides: Mapping[str, Mapping[str, Any]] | None = None,
+) -> None:
+    """Add one ``--field-name`` option per field of the dataclass ``cls`` to ``parser``.
+
+    The type comes from the default value (``int``, ``float``, ``str``; ``bool`` becomes a
+    ``--name`` / ``--no-name`` pair; ``dict`` is parsed as JSON), the help from the field's
+    docstring (:func:`dataclass_field_docs`, the settings class that declares it), and the
+    default from the dataclass.
+
+    Args:
+        parser: the ``argparse`` parser to add the options to.
+        cls: the dataclass (its fields must all have defaults).
+        skip: fields that get no option.
+        only: the fields that get an option, in this order (default: every field, in the
+            config's ``FIELD_ORDER`` or the order of the dataclass).
+        overrides: per field, ``add_argument`` keyword arguments that replace the generated
+            ones (e.g. ``type``, ``help``, ``metavar``, ``choices``).
+    """
+    docs = dataclass_field_docs(cls)
+    skipped = set(skip)
+    inst = cls()
+    names = _field_order(cls) if only is None else list(only)
+    for name in names:
+        if name in skipped:
+            continue
+        default = getattr(inst, name)
+        text = docs.get(name, "")
+        kwargs: dict[str, Any]
+        if isinstance(default, bool):
+            kwargs = {
+                "action": argparse.BooleanOptionalAction,
+                "default": default,
+                "help": f"{text} (default: {default})",
+            }
+        elif isinstance(default, dict):
+            kwargs = {
+                "type": json.loads,
+                "default": dict(default),
+                "metavar": "JSON",
+                "help": f"{text} (a JSON object; default: {json.dumps(default)})",
+            }
+        else:
+            kwargs = {
+                "type": type(default),
+                "default": default,
+                "help": f"{text} (default: {default})",
+            }
+        kwargs.update((overrides or {}).get(name, {}))
+        parser.add_argument("--" + name.replace("_", "-"), **kwargs)
+
+
+def dataclass_from_args(cls: type[T], args: Any, **extra: Any) -> T:
+    """Build the dataclass ``cls`` from an ``argparse.Namespace`` made by
+    :func:`add_dataclass_args` (fields not on ``args`` keep their defaults)."""
+    names = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
+    kwargs = {k: getattr(args, k) for k in names if hasattr(args, k)}
+    kwargs.update(extra)
+    return cls(**kwargs)
+
+
+CHOICES: dict[str, dict[str, Any]] = {
+    "tie_break": {"choices": TIE_BREAKS},
+    "engine": {"choices": ENGINES},
+    "option_termination": {"choices": OPTION_TERMINATIONS},
+}
+"""``add_dataclass_args`` overrides of the settings fields with a fixed set of values."""
