@@ -28,29 +28,41 @@ Outputs in ``--out``: ``results.json`` (deterministic: identical for every ``--j
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from smile_sb3.discovery import SUBGOAL_RULES
 from smile_sb3.envs import FourRoomEnv
 from smile_sb3.experiments import four_room as fr
-from smile_sb3.experiments._common import (
+from smile_sb3.experiments.protocol import develop, diffusion_of, run_goal_tasks, task_engine
+from smile_sb3.experiments.report import grid_panel, pyplot, save_figure, write_text
+from smile_sb3.experiments.runner import Backend
+from smile_sb3.experiments.settings import (
+    CHOICES,
+    METHODS,
+    BudgetSettings,
+    DiffusionSettings,
+    FigureSettings,
+    GoalSettings,
+    Q,
+    RunSettings,
+    SetSettings,
     add_dataclass_args,
-    bootstrap_ci,
+    check_engine,
+    check_ints,
     check_jobs,
     dataclass_from_args,
-    diffusion_times,
-    run_tasks,
-    task_seed,
+    results_config,
+    split_list,
+    with_defaults,
 )
-from smile_sb3.experiments._engine import ENGINES, check_engine, choose_engine
-from smile_sb3.options import OptionSet, atomic_write_bytes
+from smile_sb3.experiments.stats import summarise
+from smile_sb3.options import atomic_write_bytes
 from smile_sb3.tabular import DEFAULT_MECHANISMS, PAPER_LITERAL
 
 __all__ = ["LEARNER_PRESETS", "CompareConfig", "add_cli", "format_tables", "run"]
@@ -71,17 +83,23 @@ _RULE_LABELS = {
     "random": "Random subgoals",
     "hallways": "Hallways (oracle)",
 }
-_Q = "q_learning"
-_KEY_BOOT = 11
-
-
-def _split(text: str) -> tuple[str, ...]:
-    return tuple(t.strip() for t in str(text).split(",") if t.strip())
+_Q = Q
 
 
 @dataclass
-class CompareConfig:
+@with_defaults(out="runs/compare")
+class CompareConfig(
+    BudgetSettings, GoalSettings, SetSettings, RunSettings, FigureSettings, DiffusionSettings
+):
     """Configuration of the subgoal-rule comparison (``smile-sb3 reproduce compare``)."""
+
+    FIELD_ORDER: ClassVar[tuple[str, ...]] = (
+        *("rules", "maps", "learners", "goals", "seeds", "seed", "jobs", "out", "episodes"),
+        *("skills", "playworld", "playworld_task_episodes", "babbling_episodes"),
+        *("acquisition_episodes", "four_room_kwargs", "playworld_kwargs", "engine", "diffusion"),
+        *("figures", "progress"),
+    )
+    """The order of the command-line options and of ``results.json``'s ``config``."""
 
     rules: str = "smile,betweenness,eigenoptions,covering,random,hallways"
     """comma-separated subgoal rules (smile_sb3.discovery)"""
@@ -89,50 +107,23 @@ class CompareConfig:
     """comma-separated Four-Room maps"""
     learners: str = "recommended,paper-literal"
     """comma-separated task-learner presets: recommended, paper-literal"""
-    goals: int = 1000
-    """random goals per map (the Table 1 protocol: 1000)"""
-    seeds: int = 5
-    """development seeds per rule (confidence intervals across them)"""
-    seed: int = 0
-    """base seed (the Table 1 protocol's --seed: same goals, same SMILe options)"""
-    jobs: int = 1
-    """worker processes (0: all CPUs); results do not depend on it"""
-    out: str = "runs/compare"
-    """output folder"""
-    episodes: int = 100
-    """learning episodes per goal"""
-    skills: int = 4
-    """options per set"""
     playworld: bool = True
     """also compare the rules on Playworld stage two (tasks 1-5; hallways excluded)"""
     playworld_task_episodes: int = 1000
     """Playworld: episodes per task (the paper: 1000)"""
-    babbling_episodes: int = 50
-    """babbling episodes per phase (SMILe's default), in both worlds"""
-    acquisition_episodes: int = 200
-    """episodes of one skill acquisition (SMILe's default), in both worlds"""
-    four_room_kwargs: dict[str, Any] = dataclasses.field(default_factory=dict)
+    four_room_kwargs: dict[str, Any] = field(default_factory=dict)
     """other FourRoomConfig fields, e.g. {"failure_prob": 0.1}"""
-    playworld_kwargs: dict[str, Any] = dataclasses.field(default_factory=dict)
+    playworld_kwargs: dict[str, Any] = field(default_factory=dict)
     """other PlayworldConfig fields, e.g. {"max_skills": 4}"""
-    engine: str = "compiled"
-    """task learners: 'compiled' (the numba engine; falls back to 'python', saying why) or
-    'python' (OptionsWrapper + OptionQLearning, the reference)"""
-    diffusion: bool = True
-    """compute the exact diffusion time of every option set"""
-    figures: bool = True
-    """draw subgoals.png"""
-    progress: bool = True
-    """show progress bars"""
 
     def rule_list(self) -> tuple[str, ...]:
-        return _split(self.rules)
+        return split_list(self.rules)
 
     def map_list(self) -> tuple[str, ...]:
-        return _split(self.maps)
+        return split_list(self.maps)
 
     def learner_list(self) -> tuple[str, ...]:
-        return _split(self.learners)
+        return split_list(self.learners)
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first bad field."""
@@ -150,10 +141,7 @@ class CompareConfig:
             )
         if not self.map_list():
             raise ValueError(f"maps must name at least one Four-Room map, got {self.maps!r}")
-        for name in ("goals", "seeds", "episodes", "skills", "playworld_task_episodes"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
+        check_ints(self, ("goals", "seeds", "episodes", "skills", "playworld_task_episodes"), 1)
         for name in ("four_room_kwargs", "playworld_kwargs"):
             if not isinstance(getattr(self, name), dict):
                 raise ValueError(f"{name} must be a dict, got {getattr(self, name)!r}")
@@ -187,44 +175,12 @@ class CompareConfig:
         return fr.FourRoomConfig(**kw)
 
     def results_config(self) -> dict[str, Any]:
-        d = dataclasses.asdict(self)
-        for k in ("jobs", "out", "progress", "figures"):
-            d.pop(k)
+        d = results_config(self, ("jobs", "out", "progress", "figures"))
         d["learner_presets"] = {k: LEARNER_PRESETS[k] for k in self.learner_list()}
         return d
 
 
 # --- tasks ---------------------------------------------------------------------------------------
-_WORKER: dict[str, Any] = {}
-
-
-def _dev_task(task: tuple[fr.FourRoomConfig, int]) -> dict[str, Any]:
-    cfg, dev = task
-    return fr.develop_smile(cfg, dev)
-
-
-def _init_worker(
-    sets: dict[tuple[str, str, int], str], goals: dict[str, list[int]], engines: dict[str, str]
-) -> None:
-    """Install the option sets once per worker (engine arrays and worlds are cached on use)."""
-    _WORKER.clear()
-    _WORKER["sets"] = {k: OptionSet.from_bytes(bytes.fromhex(v), str(k)) for k, v in sets.items()}
-    _WORKER.update(goals=goals, engines=engines)
-
-
-def _goal_task(task: tuple[fr.FourRoomConfig, str, int, int]) -> int:
-    cfg, method, dev, gi = task
-    mi = fr.METHODS.index("q_learning" if method == _Q else "smile")
-    seed = task_seed(cfg.seed, fr._KEY_TASK, dev, gi, mi)
-    goal = int(_WORKER["goals"][cfg.map][gi])
-    key = (cfg.map, method, dev)
-    options = None if method == _Q else _WORKER["sets"][key]
-    if _WORKER["engines"][cfg.map] == "compiled":
-        world, arrays = fr.compiled_task(_WORKER, cfg, key, options, goal)
-        return int(fr.learn_goal_compiled(cfg, arrays, world, seed)["steps"])
-    return int(fr.learn_goal(cfg, options, goal, seed)["steps"])
-
-
 def _playworld_task(task: tuple[Any, int]) -> dict[str, Any]:
     from smile_sb3.experiments import playworld as pw
 
@@ -234,46 +190,7 @@ def _playworld_task(task: tuple[Any, int]) -> dict[str, Any]:
     return out
 
 
-# --- statistics -----------------------------------------------------------------------------------
-def _ci(x: np.ndarray, seed: int) -> list[float]:
-    lo, hi = bootstrap_ci(x, seed=seed)
-    return [lo, hi]
-
-
-def summarise(totals: dict[str, np.ndarray], seed: int) -> dict[str, Any]:
-    """Per method: mean / max over goals (per seed, then mean and CI over seeds); per rule: the
-    ratios to Q-learning (per seed, then the same) and the share of goals it wins (paired).
-
-    Args:
-        totals: ``{method: array (seeds, goals)}`` with the key ``"q_learning"``.
-        seed: seed of the bootstrap.
-    """
-    q = totals[_Q]
-    qm, qx = q.mean(axis=1), q.max(axis=1)
-    out: dict[str, Any] = {}
-    for k, (m, t) in enumerate(totals.items()):  # Q-learning first, then the rules in order
-        means, maxes = t.mean(axis=1), t.max(axis=1)
-        row: dict[str, Any] = {
-            "mean": float(means.mean()),
-            "mean_ci": _ci(means, task_seed(seed, _KEY_BOOT, k, 0)),
-            "max": float(maxes.mean()),
-            "max_ci": _ci(maxes, task_seed(seed, _KEY_BOOT, k, 1)),
-            "per_seed_mean": means.tolist(),
-            "per_seed_max": maxes.tolist(),
-        }
-        if m != _Q:
-            rm, rx = means / qm, maxes / qx
-            row.update(
-                ratio_mean=float(rm.mean()),
-                ratio_mean_ci=_ci(rm, task_seed(seed, _KEY_BOOT, k, 2)),
-                ratio_max=float(rx.mean()),
-                ratio_max_ci=_ci(rx, task_seed(seed, _KEY_BOOT, k, 3)),
-                win_rate=float(np.mean(t < q)),
-            )
-        out[m] = row
-    return out
-
-
+# --- report ---------------------------------------------------------------------------------------
 def format_tables(results: dict[str, Any]) -> str:
     """The markdown comparison tables (one per map and learner preset; Playworld after)."""
     cfg = results["config"]
@@ -334,17 +251,12 @@ def format_tables(results: dict[str, Any]) -> str:
 
 def plot_subgoals(results: dict[str, Any], path: Path) -> None:
     """One panel per map and rule: how often each cell was a subgoal over the seeds."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     maps = list(results["subgoals"])
     rules = list(next(iter(results["subgoals"].values())))
     fig, axes = plt.subplots(
         len(maps), len(rules), figsize=(2.3 * len(rules), 2.5 * len(maps)), squeeze=False
     )
-    cmap = matplotlib.colormaps["magma"].with_extremes(bad="#1b3a5c")
     for i, m in enumerate(maps):
         env = FourRoomEnv(m)
         for j, rule in enumerate(rules):
@@ -352,17 +264,9 @@ def plot_subgoals(results: dict[str, Any], path: Path) -> None:
             for sg in results["subgoals"][m][rule]:
                 for s in sg:
                     counts[s] += 1
-            ax = axes[i, j]
-            ax.imshow(np.ma.masked_invalid(env.grid_values(counts)), cmap=cmap)
-            r0, c0 = env.cell(env.start_state)
-            ax.text(c0, r0, "S", color="cyan", ha="center", va="center", fontsize=8)
-            ax.set_title(f"{m}: {rule}", fontsize=8)
-            ax.set_xticks([])
-            ax.set_yticks([])
+            grid_panel(axes[i, j], env, counts, f"{m}: {rule}")
     fig.suptitle("Subgoals chosen by each rule (counts over development seeds; S: start)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save_figure(fig, path, dpi=100)
 
 
 # --- the experiment -------------------------------------------------------------------------------
@@ -377,18 +281,20 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
     out = Path(cfg.out)
     out.mkdir(parents=True, exist_ok=True)
     jobs = check_jobs(cfg.jobs)
+    backend = Backend(jobs, cfg.progress)
     rules, maps, learners = cfg.rule_list(), cfg.map_list(), cfg.learner_list()
     # 1. development: one option set per (map, rule, seed); the learner does not matter here
     dev_tasks = [
-        (cfg.four_room(m, learners[0], r), d) for m in maps for r in rules for d in range(cfg.seeds)
+        ("smile", cfg.four_room(m, learners[0], r), d, False)
+        for m in maps
+        for r in rules
+        for d in range(cfg.seeds)
     ]
-    devs = run_tasks(
-        _dev_task, dev_tasks, jobs, desc="development", progress=cfg.progress, chunksize=1
-    )
+    devs = backend.map(develop, dev_tasks, desc="development", chunksize=1)
     sets: dict[tuple[str, str, int], str] = {}
     subgoals: dict[str, dict[str, list[list[int]]]] = {m: {r: [] for r in rules} for m in maps}
     dev_steps: dict[str, dict[str, list[int]]] = {m: {r: [] for r in rules} for m in maps}
-    for (fc, d), res in zip(dev_tasks, devs):
+    for (_, fc, d, _), res in zip(dev_tasks, devs):
         sets[(fc.map, fc.subgoal_rule, d)] = res["options"]
         subgoals[fc.map][fc.subgoal_rule].append(res["subgoals"])
         dev_steps[fc.map][fc.subgoal_rule].append(res["primitive_steps"])
@@ -399,36 +305,30 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
     t_dev = time.perf_counter()
     # 2. tasks
     goals = {m: fr.draw_goals(cfg.four_room(m, learners[0])).tolist() for m in maps}
-    engines: dict[str, dict[str, Any]] = {}
-    for m in maps:
-        fc = cfg.four_room(m, learners[0])
-        engines[m] = choose_engine(
+    engines = {
+        m: task_engine(
             cfg.engine,
-            lambda fc=fc: fr.goal_world(fc, None),  # type: ignore[misc]
-            [OptionSet.from_bytes(bytes.fromhex(v)) for k, v in sets.items() if k[0] == m],
-            label=f"compare ({m})",
+            cfg.four_room(m, learners[0]),
+            [v for k, v in sets.items() if k[0] == m],
+            f"compare ({m})",
         )
-    if any(e["used"] == "compiled" for e in engines.values()):
-        from smile_sb3.engine import warm_up
-
-        warm_up()  # compile once (or load the cache) before the workers start
-    methods = (_Q, *rules)
-    tasks = [
-        (cfg.four_room(m, learner), meth, d, gi)
         for m in maps
-        for learner in learners
-        for meth in methods
-        for d in range(cfg.seeds)
-        for gi in range(cfg.goals)
-    ]
-    steps = run_tasks(
-        _goal_task,
-        tasks,
-        jobs,
-        initializer=_init_worker,
-        initargs=(sets, goals, {m: e["used"] for m, e in engines.items()}),
-        desc="tasks",
-        progress=cfg.progress,
+    }
+    methods = (_Q, *rules)
+    tasks = []
+    for m in maps:
+        for learner in learners:
+            fc = cfg.four_room(m, learner)
+            for meth in methods:
+                key = None if meth == _Q else (m, meth)
+                mi = METHODS.index("q_learning" if meth == _Q else "smile")  # Table 1's seeds
+                tasks += [
+                    (fc, None if key is None else (*key, d), gi, d, mi)
+                    for d in range(cfg.seeds)
+                    for gi in range(cfg.goals)
+                ]
+    steps = run_goal_tasks(
+        backend, tasks, sets, goals, {m: e["used"] for m, e in engines.items()}, keep="steps"
     )
     t_tasks = time.perf_counter()
     four: dict[str, Any] = {}
@@ -448,16 +348,13 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
     diffusion: dict[str, dict[str, list[float]]] = {}
     if cfg.diffusion:
         for m in maps:
-            fc = cfg.four_room(m, learners[0])
-            P = FourRoomEnv(fc.map, fc.failure_prob).transition_matrix()
-            diffusion[m] = {_Q: [diffusion_times(P, None, fc.option_cap)["primitive"]]}
-            for r in rules:
-                diffusion[m][r] = [
-                    diffusion_times(
-                        P, OptionSet.from_bytes(bytes.fromhex(sets[(m, r, d)])), fc.option_cap
-                    )["primitive"]
-                    for d in range(cfg.seeds)
-                ]
+            hx = [sets[(m, r, d)] for r in rules for d in range(cfg.seeds)]
+            dts = [
+                dt["primitive"] for dt in diffusion_of(cfg.four_room(m, learners[0]), [None, *hx])
+            ]
+            diffusion[m] = {_Q: dts[:1]}
+            for k, r in enumerate(rules):
+                diffusion[m][r] = dts[1 + k * cfg.seeds : 1 + (k + 1) * cfg.seeds]
     # 4. Playworld stage two
     playworld: dict[str, Any] = {}
     t_pw0 = time.perf_counter()
@@ -485,9 +382,7 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
                 pcfg = pw.PlayworldConfig(**kw)
                 pcfg.validate()
                 pw_tasks += [(pcfg, i) for i in range(cfg.seeds)]
-        runs = run_tasks(
-            _playworld_task, pw_tasks, jobs, desc="playworld", progress=cfg.progress, chunksize=1
-        )
+        runs = backend.map(_playworld_task, pw_tasks, desc="playworld", chunksize=1)
         k = 0
         for learner in learners:
             playworld[learner] = {}
@@ -514,7 +409,7 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
     }
     if cfg.figures:
         plot_subgoals(results, out / "subgoals.png")
-    atomic_write_bytes(out / "table.md", format_tables(results).encode())
+    write_text(out / "table.md", format_tables(results))
     atomic_write_bytes(out / "results.json", json.dumps(results, indent=1).encode())
     timing = {
         "jobs": jobs,
@@ -538,7 +433,7 @@ def add_cli(subparsers: Any) -> None:
         "task learner), learn the Table 1 tasks (and Playworld stage two) with them, and "
         "write results.json, table.md and subgoals.png to --out.",
     )
-    add_dataclass_args(p, CompareConfig, overrides={"engine": {"choices": ENGINES}})
+    add_dataclass_args(p, CompareConfig, overrides=CHOICES)
     p.set_defaults(func=_run_cli)
 
 

@@ -536,9 +536,7 @@ def _phase(
             for method, res in (("smile", smile_devs[k]), ("random", random_devs[k])):
                 for init, rule in INITIATIONS.items():
                     opts = OptionSet.from_bytes(bytes.fromhex(res["options"]))
-                    apply_initiation(
-                        dataclasses.replace(smile_tasks[k][1], initiation=rule), opts
-                    )
+                    apply_initiation(dataclasses.replace(smile_tasks[k][1], initiation=rule), opts)
                     sets[(m, method, term, sk, init, d)] = opts.to_bytes().hex()
             rows.append(
                 {
