@@ -49,6 +49,7 @@ from smile_sb3.experiments.settings import (
     DiffusionSettings,
     FigureSettings,
     GoalSettings,
+    MapsSettings,
     Q,
     RunSettings,
     SetSettings,
@@ -89,7 +90,13 @@ _Q = Q
 @dataclass
 @with_defaults(out="runs/compare")
 class CompareConfig(
-    BudgetSettings, GoalSettings, SetSettings, RunSettings, FigureSettings, DiffusionSettings
+    MapsSettings,
+    BudgetSettings,
+    GoalSettings,
+    SetSettings,
+    RunSettings,
+    FigureSettings,
+    DiffusionSettings,
 ):
     """Configuration of the subgoal-rule comparison (``smile-sb3 reproduce compare``)."""
 
@@ -103,24 +110,17 @@ class CompareConfig(
 
     rules: str = "smile,betweenness,eigenoptions,covering,random,hallways"
     """comma-separated subgoal rules (smile_sb3.discovery)"""
-    maps: str = "13x13,10x10"
-    """comma-separated Four-Room maps"""
     learners: str = "recommended,paper-literal"
     """comma-separated task-learner presets: recommended, paper-literal"""
     playworld: bool = True
     """also compare the rules on Playworld stage two (tasks 1-5; hallways excluded)"""
     playworld_task_episodes: int = 1000
     """Playworld: episodes per task (the paper: 1000)"""
-    four_room_kwargs: dict[str, Any] = field(default_factory=dict)
-    """other FourRoomConfig fields, e.g. {"failure_prob": 0.1}"""
     playworld_kwargs: dict[str, Any] = field(default_factory=dict)
     """other PlayworldConfig fields, e.g. {"max_skills": 4}"""
 
     def rule_list(self) -> tuple[str, ...]:
         return split_list(self.rules)
-
-    def map_list(self) -> tuple[str, ...]:
-        return split_list(self.maps)
 
     def learner_list(self) -> tuple[str, ...]:
         return split_list(self.learners)

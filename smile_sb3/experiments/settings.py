@@ -11,6 +11,7 @@ is the order of its command-line options and of the ``config`` of its ``results.
 - :class:`BudgetSettings`: development seeds and the babbling / acquisition budget;
 - :class:`GoalSettings`, :class:`SetSettings`: the Table 1 task protocol (goals, episodes,
   base seed, options per set);
+- :class:`MapsSettings`: the maps of the experiments that run Table 1 on several;
 - :class:`FigureSettings`, :class:`DiffusionSettings`: what the report draws and computes;
 - :class:`TaskLearnerSettings`: the task learners (``OptionQLearning`` or its compiled twin);
 - :class:`SkillSettings`: the skill acquisition shared by both worlds;
@@ -50,6 +51,7 @@ __all__ = [
     "DiffusionSettings",
     "FigureSettings",
     "GoalSettings",
+    "MapsSettings",
     "ProtocolSettings",
     "RunSettings",
     "SetSettings",
@@ -246,6 +248,20 @@ class DiffusionSettings:
 
     diffusion: bool = True
     """compute the exact diffusion time of every option set"""
+
+
+@dataclass
+class MapsSettings:
+    """Experiments that run the Table 1 protocol on several Four-Room maps."""
+
+    maps: str = "13x13,10x10"
+    """comma-separated Four-Room maps"""
+    four_room_kwargs: dict[str, Any] = field(default_factory=dict)
+    """other FourRoomConfig fields, e.g. {"failure_prob": 0.1}"""
+
+    def map_list(self) -> tuple[str, ...]:
+        """The maps, in order."""
+        return split_list(self.maps)
 
 
 @dataclass

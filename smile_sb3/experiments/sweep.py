@@ -47,27 +47,44 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import json
-import os
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from smile_sb3.envs import FourRoomEnv
 from smile_sb3.experiments import four_room as fr
-from smile_sb3.experiments._common import (
+from smile_sb3.experiments.protocol import (
+    apply_initiation,
+    develop,
+    draw_goals,
+    run_goal_tasks,
+    task_engine,
+)
+from smile_sb3.experiments.report import pyplot, write_text
+from smile_sb3.experiments.runner import BACKENDS, Backend
+from smile_sb3.experiments.settings import (
+    CHOICES,
+    METHODS,
+    BudgetSettings,
+    FigureSettings,
+    GoalSettings,
+    MapsSettings,
+    Q,
+    RunSettings,
     add_dataclass_args,
+    check_engine,
+    check_ints,
     check_jobs,
     dataclass_from_args,
-    run_tasks,
-    task_seed,
+    results_config,
+    split_list,
+    with_defaults,
 )
-from smile_sb3.experiments._engine import ENGINES, check_engine, choose_engine
-from smile_sb3.experiments.compare import summarise
-from smile_sb3.experiments.protocol import apply_initiation
+from smile_sb3.experiments.stats import curve_summary, summarise
 from smile_sb3.options import OptionSet, atomic_write_bytes
 
 __all__ = [
@@ -100,21 +117,23 @@ LEARNERS: dict[str, dict[str, Any]] = {
 INITIATIONS = {"most_visited": "learned", "all": "all"}
 """``initiations`` factor -> ``FourRoomConfig.initiation``."""
 TERMINATIONS = ("subgoal", "learned")
-BACKENDS = ("local", "ray")
-METHODS = fr.METHODS
-_Q = "q_learning"
-
-
-def _split(text: str) -> tuple[str, ...]:
-    return tuple(t.strip() for t in str(text).split(",") if t.strip())
+_Q = Q
 
 
 @dataclass
-class SweepConfig:
+@with_defaults(goals=100, out="runs/sweep")
+class SweepConfig(MapsSettings, BudgetSettings, GoalSettings, RunSettings, FigureSettings):
     """Configuration of the factor sweep (``smile-sb3 reproduce sweep``)."""
 
-    maps: str = "13x13,10x10"
-    """comma-separated Four-Room maps"""
+    FIELD_ORDER: ClassVar[tuple[str, ...]] = (
+        *("maps", "learners", "epsilons", "initiations", "terminations", "skills"),
+        *("max_skills", "goals", "seeds", "episodes", "selection_seed", "evaluation_seed"),
+        *("criterion_map", "report_top", "jobs", "backend", "address", "out"),
+        *("development_exploration_rate", "babbling_episodes", "acquisition_episodes"),
+        *("four_room_kwargs", "engine", "progress", "figures", "report_only"),
+    )
+    """The order of the command-line options and of ``results.json``'s ``config``."""
+
     learners: str = "smdp,interrupt,intra,both,both_primitives"
     """comma-separated task learners: smdp, interrupt, intra, both, both_primitives"""
     epsilons: str = "0.05,0.2"
@@ -127,12 +146,6 @@ class SweepConfig:
     """comma-separated skill counts: integers or 'flat' (until the interest flattens)"""
     max_skills: int = 12
     """cap on the options of 'flat' development"""
-    goals: int = 100
-    """random goals per map and base seed"""
-    seeds: int = 5
-    """development seeds (confidence intervals across them)"""
-    episodes: int = 100
-    """learning episodes per goal"""
     selection_seed: int = 1
     """base seed of the selection set (goals, development, tasks)"""
     evaluation_seed: int = 0
@@ -141,48 +154,29 @@ class SweepConfig:
     """map whose SMILe/Q mean (ties: max) ranks the configurations on the selection set"""
     report_top: int = 3
     """configurations (the best on the selection set) reported on the evaluation set"""
-    jobs: int = 1
-    """worker processes of the local backend (0: all CPUs); results do not depend on it"""
     backend: str = "local"
     """where tasks run: 'local' (a process pool of --jobs) or 'ray' (a Ray cluster)"""
     address: str = ""
     """Ray cluster address for --backend ray (empty: a local Ray instance)"""
-    out: str = "runs/sweep"
-    """output folder"""
     development_exploration_rate: float = 0.2
     """SMILe's exploration rate in development (shared by every task-learner epsilon)"""
-    babbling_episodes: int = 50
-    """babbling episodes per phase (SMILe's default)"""
-    acquisition_episodes: int = 200
-    """episodes of one skill acquisition (SMILe's default)"""
-    four_room_kwargs: dict[str, Any] = dataclasses.field(default_factory=dict)
-    """other FourRoomConfig fields, e.g. {"failure_prob": 0.1}"""
-    engine: str = "compiled"
-    """task learners: 'compiled' (falls back to 'python', saying why) or 'python'"""
-    progress: bool = True
-    """show progress bars"""
-    figures: bool = True
-    """draw heatmap.png (SMILe/Q of every configuration on the selection set)"""
     report_only: bool = False
     """run nothing: rewrite table.md, breakdown.md and heatmap.png from --out's results.json"""
 
     def learner_list(self) -> tuple[str, ...]:
-        return _split(self.learners)
-
-    def map_list(self) -> tuple[str, ...]:
-        return _split(self.maps)
+        return split_list(self.learners)
 
     def epsilon_list(self) -> tuple[float, ...]:
-        return tuple(float(x) for x in _split(self.epsilons))
+        return tuple(float(x) for x in split_list(self.epsilons))
 
     def initiation_list(self) -> tuple[str, ...]:
-        return _split(self.initiations)
+        return split_list(self.initiations)
 
     def termination_list(self) -> tuple[str, ...]:
-        return _split(self.terminations)
+        return split_list(self.terminations)
 
     def skills_list(self) -> tuple[str, ...]:
-        return _split(self.skills)
+        return split_list(self.skills)
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first bad field."""
@@ -228,14 +222,8 @@ class SweepConfig:
                 f"criterion_map must be one of the maps {', '.join(maps)}, got "
                 f"{self.criterion_map!r}"
             )
-        for name in ("goals", "seeds", "episodes", "max_skills", "report_top"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
-        for name in ("selection_seed", "evaluation_seed"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
-                raise ValueError(f"{name} must be an integer >= 0, got {v!r}")
+        check_ints(self, ("goals", "seeds", "episodes", "max_skills", "report_top"), 1)
+        check_ints(self, ("selection_seed", "evaluation_seed"), 0)
         if self.selection_seed == self.evaluation_seed:
             raise ValueError(
                 "selection_seed and evaluation_seed must differ (the selection set must not be "
@@ -291,9 +279,8 @@ class SweepConfig:
         return fr.FourRoomConfig(**kw)
 
     def results_config(self) -> dict[str, Any]:
-        d = dataclasses.asdict(self)
-        for k in ("jobs", "out", "progress", "backend", "address", "figures", "report_only"):
-            d.pop(k)
+        drop = ("jobs", "out", "progress", "backend", "address", "figures", "report_only")
+        d = results_config(self, drop)
         d["learner_settings"] = {k: LEARNERS[k] for k in self.learner_list()}
         return d
 
@@ -331,159 +318,7 @@ def configurations(cfg: SweepConfig) -> list[dict[str, Any]]:
     return out
 
 
-# --- backends ------------------------------------------------------------------------------------
-_RAY_STATE: dict[str, Any] = {}
-
-
-def _ray_chunk(
-    fn: Callable[[Any], Any],
-    initializer: Callable[..., None] | None,
-    initargs: tuple[Any, ...],
-    token: str,
-    chunk: list[Any],
-) -> list[Any]:
-    """Run ``chunk`` in a Ray worker (``initializer`` once per worker and call)."""
-    if initializer is not None and _RAY_STATE.get("token") != token:
-        initializer(*initargs)
-        _RAY_STATE["token"] = token
-    return [fn(t) for t in chunk]
-
-
-def _import_ray() -> Any:
-    try:
-        import ray
-    except ImportError as exc:
-        raise RuntimeError(
-            "backend='ray' needs Ray, which is not installed: pip install 'smile-sb3[ray]' "
-            "(or use backend='local')"
-        ) from exc
-    return ray
-
-
-class _Backend:
-    """Runs task lists locally (process pool) or on Ray; results in task order either way."""
-
-    def __init__(self, cfg: SweepConfig) -> None:
-        self.cfg = cfg
-        self.ray: Any = None
-        self.started = False
-        self.calls = 0
-        if cfg.backend == "ray":
-            self.ray = _import_ray()
-            if not self.ray.is_initialized():
-                self.ray.init(address=cfg.address or None, include_dashboard=False)
-                self.started = True
-
-    def map(
-        self,
-        fn: Callable[[Any], Any],
-        tasks: list[Any],
-        *,
-        initializer: Callable[..., None] | None = None,
-        initargs: tuple[Any, ...] = (),
-        desc: str = "",
-        chunksize: int | None = None,
-    ) -> list[Any]:
-        if self.ray is None:
-            return run_tasks(
-                fn,
-                tasks,
-                self.cfg.jobs,
-                initializer=initializer,
-                initargs=initargs,
-                desc=desc,
-                progress=self.cfg.progress,
-                chunksize=chunksize,
-            )
-        ray = self.ray
-        self.calls += 1
-        token = f"{os.getpid()}-{id(self)}-{self.calls}"
-        n_cpu = max(1, int(ray.cluster_resources().get("CPU", 1)))
-        cs = chunksize or max(1, min(64, len(tasks) // (8 * n_cpu)))
-        ref = ray.put(initargs)
-        remote = ray.remote(_ray_chunk)
-        futures = [
-            remote.remote(fn, initializer, ref, token, tasks[i : i + cs])
-            for i in range(0, len(tasks), cs)
-        ]
-        return [r for chunk in ray.get(futures) for r in chunk]
-
-    def close(self) -> None:
-        if self.started:
-            self.ray.shutdown()
-
-
-# --- tasks ---------------------------------------------------------------------------------------
-_WORKER: dict[str, Any] = {}
-
-
-def _dev_task(task: tuple[str, fr.FourRoomConfig, int, bool]) -> dict[str, Any]:
-    kind, fc, dev, flat = task
-    if kind == "smile":
-        return fr.develop_smile(fc, dev, until_flat=flat)
-    return fr.develop_random(fc, dev)
-
-
-def _init_worker(
-    sets: dict[tuple[Any, ...], str],
-    goals: dict[str, list[int]],
-    engines: dict[str, str],
-    sweep: SweepConfig,
-    seed: int,
-) -> None:
-    """Install the option sets, goals and engines of one phase (once per worker)."""
-    _WORKER.clear()
-    _WORKER["sets"] = {k: OptionSet.from_bytes(bytes.fromhex(v), str(k)) for k, v in sets.items()}
-    _WORKER.update(goals=goals, engines=engines, sweep=sweep, seed=seed, cfgs={})
-
-
-def _goal_task(task: tuple[str, str, Any, str, float, int, int]) -> tuple[int, int, int, int]:
-    """One task: ``(steps, episode 1, sum of episodes 2-10, sum of the last 10 episodes)``."""
-    map_name, method, set_key, learner, eps, dev, gi = task
-    ck = (map_name, learner, eps)
-    fc = _WORKER["cfgs"].get(ck)
-    if fc is None:
-        fc = _WORKER["cfgs"][ck] = _WORKER["sweep"].four_room(
-            map_name, _WORKER["seed"], "1", "subgoal", learner, eps
-        )
-    seed = task_seed(_WORKER["seed"], fr._KEY_TASK, dev, gi, METHODS.index(method))
-    goal = int(_WORKER["goals"][map_name][gi])
-    options = None if set_key is None else _WORKER["sets"][set_key]
-    if _WORKER["engines"][map_name] == "compiled":
-        world, arrays = fr.compiled_task(_WORKER, fc, (map_name, set_key), options, goal)
-        res = fr.learn_goal_compiled(fc, arrays, world, seed)
-    else:
-        res = fr.learn_goal(fc, options, goal, seed)
-    lengths = [int(x) for x in res["lengths"]]
-    return (int(res["steps"]), lengths[0], sum(lengths[1:10]), sum(lengths[-10:]))
-
-
 # --- statistics ----------------------------------------------------------------------------------
-def curve_summary(parts: np.ndarray, episodes: int) -> dict[str, float]:
-    """The per-episode curve summary of one method from its task tuples.
-
-    Args:
-        parts: int array ``(..., 4)`` of ``(steps, episode 1, sum of episodes 2-10, sum of the
-            last 10 episodes)`` per task.
-        episodes: episodes per task.
-
-    Returns:
-        ``{"episode_1", "episodes_2_10", "last_10"}``: mean primitive steps per episode over the
-        tasks (``last_10``: episodes ``episodes - 9`` to ``episodes``; 91-100 at the default).
-
-    Example:
-        >>> curve_summary(np.array([[100, 40, 45, 10], [60, 20, 27, 20]]), 12)
-        {'episode_1': 30.0, 'episodes_2_10': 4.0, 'last_10': 1.5}
-    """
-    p = np.asarray(parts, dtype=np.float64).reshape(-1, 4)
-    n_mid = min(episodes, 10) - 1
-    return {
-        "episode_1": float(p[:, 1].mean()),
-        "episodes_2_10": float(p[:, 2].mean() / n_mid) if n_mid > 0 else float("nan"),
-        "last_10": float(p[:, 3].mean() / min(episodes, 10)),
-    }
-
-
 def rank(selection: dict[str, Any], criterion_map: str) -> list[str]:
     """Configuration names, best first: SMILe/Q mean on ``criterion_map``, ties by the max.
 
@@ -506,7 +341,7 @@ def rank(selection: dict[str, Any], criterion_map: str) -> list[str]:
 
 # --- one phase -----------------------------------------------------------------------------------
 def _phase(
-    cfg: SweepConfig, backend: _Backend, seed: int, configs: list[dict[str, Any]], label: str
+    cfg: SweepConfig, backend: Backend, seed: int, configs: list[dict[str, Any]], label: str
 ) -> dict[str, Any]:
     """Develop, run and summarise ``configs`` on every map with base seed ``seed``."""
     maps = cfg.map_list()
@@ -517,15 +352,13 @@ def _phase(
         for m, term, sk in dev_keys
         for d in range(cfg.seeds)
     ]
-    smile_devs = backend.map(
-        _dev_task, smile_tasks, desc=f"{label}: SMILe development", chunksize=1
-    )
+    smile_devs = backend.map(develop, smile_tasks, desc=f"{label}: SMILe development", chunksize=1)
     random_tasks = []
     for (_kind, fc, d, _), res in zip(smile_tasks, smile_devs):
         n = len(res["subgoals"])  # Random gets as many options as SMILe found
         random_tasks.append(("random", dataclasses.replace(fc, skills=max(n, 1)), d, False))
     random_devs = backend.map(
-        _dev_task, random_tasks, desc=f"{label}: Random development", chunksize=1
+        develop, random_tasks, desc=f"{label}: Random development", chunksize=1
     )
     sets: dict[tuple[Any, ...], str] = {}
     development: dict[str, Any] = {}
@@ -549,20 +382,16 @@ def _phase(
             )
         development[f"{m}|term={term}|skills={sk}"] = rows
     # 2. tasks: each distinct task once
-    goals = {m: fr.draw_goals(cfg.four_room(m, seed, "1")).tolist() for m in maps}
-    engines: dict[str, dict[str, Any]] = {}
-    for m in maps:
-        fc = cfg.four_room(m, seed, "1")
-        engines[m] = choose_engine(
+    goals = {m: draw_goals(cfg.four_room(m, seed, "1")).tolist() for m in maps}
+    engines = {
+        m: task_engine(
             cfg.engine,
-            lambda fc=fc: fr.goal_world(fc, None),  # type: ignore[misc]
-            [OptionSet.from_bytes(bytes.fromhex(v)) for k, v in sets.items() if k[0] == m],
-            label=f"sweep ({m})",
+            cfg.four_room(m, seed, "1"),
+            [v for k, v in sets.items() if k[0] == m],
+            f"sweep ({m})",
         )
-    if any(e["used"] == "compiled" for e in engines.values()):
-        from smile_sb3.engine import warm_up
-
-        warm_up()
+        for m in maps
+    }
 
     def task_of(m: str, c: dict[str, Any], method: str, d: int, gi: int) -> tuple[Any, ...]:
         sk = (
@@ -579,17 +408,15 @@ def _phase(
                         index.setdefault(task_of(m, c, method, d, gi), len(index))
     tasks = list(index)
     used = {k for t in tasks if (k := t[2]) is not None}
-    results = backend.map(
-        _goal_task,
-        tasks,
-        initializer=_init_worker,
-        initargs=(
-            {k: v for k, v in sets.items() if k in used},
-            goals,
-            {m: e["used"] for m, e in engines.items()},
-            cfg,
-            seed,
-        ),
+    learners = {(t[0], t[3], t[4]) for t in tasks}
+    cfgs = {k: cfg.four_room(k[0], seed, "1", "subgoal", k[1], k[2]) for k in sorted(learners)}
+    results = run_goal_tasks(
+        backend,
+        [(cfgs[(m, lr, eps)], sk, gi, d, METHODS.index(me)) for m, me, sk, lr, eps, d, gi in tasks],
+        {k: v for k, v in sets.items() if k in used},
+        goals,
+        {m: e["used"] for m, e in engines.items()},
+        keep="parts",
         desc=f"{label}: tasks",
     )
     table: dict[str, Any] = {}
@@ -758,11 +585,9 @@ def heatmap(results: dict[str, Any], path: str | Path, phase: str = "selection")
     Rows: task learner x epsilon; columns: initiation x termination x skills; one panel per map
     and statistic; a diverging colour scale centred on 1 (log scale), numbers in the cells.
     """
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
     from matplotlib.colors import LogNorm
+
+    plt = pyplot()
 
     confs = results["configurations"]
     table = results[phase]["configurations"]
@@ -930,7 +755,7 @@ def format_tables(results: dict[str, Any]) -> str:
 def write_report(results: dict[str, Any], out: Path, figures: bool = True) -> None:
     """Write ``table.md``, ``breakdown.md`` (the chosen configuration, evaluation set) and, with
     ``figures``, ``heatmap.png`` (every configuration, selection set) from a sweep's results."""
-    atomic_write_bytes(out / "table.md", format_tables(results).encode())
+    write_text(out / "table.md", format_tables(results))
     chosen = results["selection"]["chosen"][0]
     text = format_breakdown(results, "evaluation", chosen)
     text += (
@@ -938,7 +763,7 @@ def write_report(results: dict[str, Any], out: Path, figures: bool = True) -> No
         f"{results['selection']['seed']}; the numbers that chose it):\n\n"
         + one_factor_at_a_time(results, chosen, "selection")
     )
-    atomic_write_bytes(out / "breakdown.md", text.encode())
+    write_text(out / "breakdown.md", text)
     if figures:
         heatmap(results, out / "heatmap.png", "selection")
 
@@ -967,7 +792,7 @@ def run(cfg: SweepConfig) -> dict[str, Any]:
     t0 = time.perf_counter()
     out.mkdir(parents=True, exist_ok=True)
     configs = configurations(cfg)
-    backend = _Backend(cfg)
+    backend = Backend(cfg.jobs, cfg.progress, cfg.backend, cfg.address)
     try:
         sel = _phase(cfg, backend, cfg.selection_seed, configs, "selection")
         t_sel = time.perf_counter()
@@ -1014,11 +839,7 @@ def add_cli(subparsers: Any) -> None:
         "a selection set, pick the best by the stated criterion, report it on the evaluation "
         "set; write results.json, table.md and timing.json to --out.",
     )
-    add_dataclass_args(
-        p,
-        SweepConfig,
-        overrides={"engine": {"choices": ENGINES}, "backend": {"choices": BACKENDS}},
-    )
+    add_dataclass_args(p, SweepConfig, overrides={**CHOICES, "backend": {"choices": BACKENDS}})
     p.set_defaults(func=_run_cli)
 
 
