@@ -46,14 +46,13 @@ event], ...]}}``), ``fig6_steps_per_episode.png``,
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import time
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, SupportsFloat
+from typing import Any, ClassVar, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -62,19 +61,27 @@ from gymnasium.wrappers import TimeLimit
 from smile_sb3.callbacks.development import DevelopmentCallback
 from smile_sb3.discovery import SUBGOAL_RULES
 from smile_sb3.envs.playworld import EVENT_NAMES, PlayworldEnv
-from smile_sb3.experiments._common import (
+from smile_sb3.experiments.protocol import choose_engine
+from smile_sb3.experiments.report import pyplot, save_figure, write_text
+from smile_sb3.experiments.runner import run_tasks, task_seed
+from smile_sb3.experiments.settings import (
+    CHOICES,
+    BudgetSettings,
+    RunSettings,
+    SkillSettings,
+    TaskLearnerSettings,
     add_dataclass_args,
-    bootstrap_ci,
+    check_engine,
     check_jobs,
     dataclass_from_args,
-    run_tasks,
+    results_config,
     task_learner_kwargs,
-    task_seed,
+    with_defaults,
 )
-from smile_sb3.experiments._engine import ENGINES, check_engine, choose_engine
+from smile_sb3.experiments.stats import seed_stat
 from smile_sb3.options import Option, OptionSet, atomic_write_bytes
 from smile_sb3.smile import SMILe
-from smile_sb3.tabular import DEFAULT_MECHANISMS, TIE_BREAKS, OptionQLearning
+from smile_sb3.tabular import OptionQLearning
 from smile_sb3.wrappers.options_wrapper import OptionsWrapper
 
 __all__ = ["PlayworldConfig", "add_cli", "run", "run_seed"]
@@ -93,7 +100,8 @@ _COLORS = {"q_learning": "tab:red", "smile": "tab:blue"}
 
 
 @dataclass
-class PlayworldConfig:
+@with_defaults(out="runs/playworld", acquisition_episode_steps=500, max_option_steps=200)
+class PlayworldConfig(BudgetSettings, TaskLearnerSettings, SkillSettings, RunSettings):
     """Configuration of the Playworld experiment (SMILe §4.2).
 
     The defaults are the paper's setup; :meth:`validate` checks every field.
@@ -109,65 +117,39 @@ class PlayworldConfig:
         ValueError: option_rule must be 'smile' or 'learned', got 'other'
     """
 
-    seeds: int = 5
-    """Number of independent runs (development + stage two), one per derived seed."""
+    FIELD_ORDER: ClassVar[tuple[str, ...]] = (
+        *("seeds", "base_seed", "jobs", "out", "progress", "max_skills"),
+        *("development_episode_steps", "babbling_episodes", "babbling_episode_steps"),
+        *("acquisition_episodes", "acquisition_episode_steps", "min_prominence"),
+        *("max_option_steps", "option_rule", "subgoal_rule", "tasks", "task_episodes"),
+        *("episode_step_cap", "learning_rate", "exploration_rate", "gamma", "interrupt"),
+        *("intra_option", "tie_break", "paper_literal", "smooth", "fig5_phases", "engine"),
+    )
+    """The order of ``results.json``'s ``config``."""
+
     base_seed: int = 0
     """Root seed; the seeds of run ``i`` are ``SeedSequence([base_seed, i, role])`` draws."""
-    jobs: int = 1
-    """Worker processes (one run per task); ``0``: all CPUs. Results do not depend on it."""
-    out: str = "runs/playworld"
-    """Output folder."""
-    progress: bool = True
-    """Show a progress bar (one tick per finished run)."""
     max_skills: int | None = 6
     """Cap on the number of skills (``None``: develop until the interest function flattens)."""
     development_episode_steps: int = 500
     """TimeLimit (primitive steps per episode) in stage one (the registered Playworld cap)."""
-    babbling_episodes: int = 50
-    """Episodes per babbling phase (SMILe default)."""
     babbling_episode_steps: int = 1000
     """Decisions per babbling episode, at most (SMILe default; the TimeLimit binds first)."""
-    acquisition_episodes: int = 200
-    """Episodes per skill acquisition phase (SMILe default)."""
-    acquisition_episode_steps: int = 500
-    """Decisions per acquisition episode, at most (= the TimeLimit; SMILe's default is 200)."""
     min_prominence: float = 0.02
     """Flatness threshold of the motivating phase (SMILe default)."""
-    max_option_steps: int = 200
-    """Cap on the primitive steps of one option execution, in both stages."""
     option_rule: str = "learned"
     """``"smile"``: SMILe's options as they are; ``"learned"``: initiation and termination
     limited to where the option learned something (``SMILe(option_termination="learned")``)."""
-    subgoal_rule: str = "smile"
-    """How stage one chooses subgoals (``SMILe(subgoal_rule=...)``; the paper: ``"smile"``)."""
     tasks: tuple[int, ...] = (1, 2, 3, 4, 5)
     """The extrinsic tasks of stage two, in order (the paper: 1 to 5)."""
     task_episodes: int = 1000
     """Episodes per task before the reward is switched (the paper: 1,000)."""
     episode_step_cap: int = 10_000
     """TimeLimit (primitive steps per episode) in stage two (ours; the paper states none)."""
-    learning_rate: float = 0.6
-    """alpha of both learners (paper)."""
-    exploration_rate: float = 0.2
-    """epsilon of both learners (paper)."""
-    gamma: float = 0.95
-    """Discount of both learners and of SMILe (paper)."""
-    interrupt: bool = DEFAULT_MECHANISMS["interrupt"]
-    """Stage-two learners: interrupt options where another action is worth more."""
-    intra_option: bool = DEFAULT_MECHANISMS["intra_option"]
-    """Stage-two learners: learn from the primitive steps inside options (Macro-Q)."""
-    tie_break: str = DEFAULT_MECHANISMS["tie_break"]
-    """Stage-two learners: greedy ties 'random', 'primitives' (primitives first) or 'first'."""
-    paper_literal: bool = False
-    """Stage-two learners: the paper's SMDP Q-learning with random ties (overrides the three)."""
     smooth: int = 50
     """Moving-average window (episodes) of Fig. 6, within each task."""
     fig5_phases: tuple[int, int] = (1, 5)
     """Which babbling phases (1-based, repeated ones included) Fig. 5 shows."""
-    engine: str = "compiled"
-    """Stage-two learners: ``"compiled"`` (the numba engine, :mod:`smile_sb3.engine`; falls back
-    to ``"python"`` with a message if it cannot run them) or ``"python"`` (``OptionsWrapper`` +
-    ``OptionQLearning``, the reference): the same learner, results equal in distribution."""
 
     def validate(self) -> None:
         """Raise ``ValueError`` (one line, naming the field) on an invalid value."""
@@ -522,18 +504,6 @@ def _crossover(smile_cum: np.ndarray, q_cum: np.ndarray) -> int | None:
     return None if below.size == 0 else int(below[0]) + 1
 
 
-def _stat(values: Sequence[float], seed: int) -> dict[str, Any]:
-    x = np.asarray(values, dtype=np.float64)
-    lo, hi = bootstrap_ci(x, seed=seed)
-    return {
-        "mean": float(x.mean()),
-        "ci95": [lo, hi],
-        "min": float(x.min()),
-        "max": float(x.max()),
-        "per_seed": [float(v) for v in x],
-    }
-
-
 def analyse(cfg: PlayworldConfig, runs: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """Per-seed and aggregate numbers of Fig. 6 / 7 from the runs of :func:`run_seed`."""
     n_task = cfg.task_episodes
@@ -591,7 +561,7 @@ def analyse(cfg: PlayworldConfig, runs: Sequence[dict[str, Any]]) -> dict[str, A
         "smile_total",
         "final_ratio_q_over_smile",
     ):
-        agg[key] = _stat([p[key] for p in per_seed], seed=cfg.base_seed)
+        agg[key] = seed_stat([p[key] for p in per_seed], seed=cfg.base_seed)
     crosses = [p["crossover_episode"] for p in per_seed]
     agg["crossover_episode"] = {
         "per_seed": crosses,
@@ -604,11 +574,11 @@ def analyse(cfg: PlayworldConfig, runs: Sequence[dict[str, Any]]) -> dict[str, A
     agg["tasks"] = {
         str(task): {
             learner: {
-                "steps": _stat([p["tasks"][str(task)][learner]["steps"] for p in per_seed], 0),
-                "mean_steps_last_100": _stat(
+                "steps": seed_stat([p["tasks"][str(task)][learner]["steps"] for p in per_seed], 0),
+                "mean_steps_last_100": seed_stat(
                     [p["tasks"][str(task)][learner]["mean_steps_last_100"] for p in per_seed], 0
                 ),
-                "capped_episodes": _stat(
+                "capped_episodes": seed_stat(
                     [p["tasks"][str(task)][learner]["capped_episodes"] for p in per_seed], 0
                 ),
             }
@@ -673,10 +643,7 @@ def _task_lines(ax: Any, cfg: PlayworldConfig, offset: float = 0.0, label: bool 
 
 
 def _plot(cfg: PlayworldConfig, runs: Sequence[dict[str, Any]], out: Path) -> list[str]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     written = []
     # Fig. 5: event timelines of the first and fifth babbling phase of run 0
@@ -703,7 +670,7 @@ def _plot(cfg: PlayworldConfig, runs: Sequence[dict[str, Any]], out: Path) -> li
         )
         ax.set_xlabel("primitive step in the phase", fontsize=8)
     fig.suptitle("Fig. 5: salient events while babbling (run 0; counts in brackets)", fontsize=10)
-    written.append(_save_figure(fig, out / "fig5_events.png"))
+    written.append(save_figure(fig, out / "fig5_events.png"))
 
     # Fig. 6: steps per episode
     n_two = cfg.task_episodes * len(cfg.tasks)
@@ -734,7 +701,7 @@ def _plot(cfg: PlayworldConfig, runs: Sequence[dict[str, Any]], out: Path) -> li
         pad=14,
     )
     fig.suptitle("Fig. 6: steps per episode", fontsize=10)
-    written.append(_save_figure(fig, out / "fig6_steps_per_episode.png"))
+    written.append(save_figure(fig, out / "fig6_steps_per_episode.png"))
 
     # Fig. 7: cumulative steps and their difference
     q = np.cumsum([r["stage_two"]["q_learning"]["steps"] for r in runs], axis=1).astype(float)
@@ -764,18 +731,8 @@ def _plot(cfg: PlayworldConfig, runs: Sequence[dict[str, Any]], out: Path) -> li
     ax2.set_ylabel("difference of totals", fontsize=8)
     ax2.legend(fontsize=8, loc="upper left")
     fig.suptitle("Fig. 7: total steps of both learners and their difference", fontsize=10)
-    written.append(_save_figure(fig, out / "fig7_cumulative_steps.png"))
+    written.append(save_figure(fig, out / "fig7_cumulative_steps.png"))
     return written
-
-
-def _save_figure(fig: Any, path: Path) -> str:
-    """Lay out, write (110 dpi) and close ``fig``; return the file name."""
-    import matplotlib.pyplot as plt
-
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path.name
 
 
 # --- summary -------------------------------------------------------------------------------------
@@ -922,9 +879,7 @@ def run(cfg: PlayworldConfig) -> dict[str, Any]:
         atomic_write_bytes(d / "options.zip", r.pop("_options"))
         seconds.append(r.pop("_seconds"))
     analysis = analyse(cfg, runs)
-    cfg_dict = dataclasses.asdict(cfg)
-    for k in ("jobs", "out", "progress"):
-        cfg_dict.pop(k)
+    cfg_dict = results_config(cfg, ("jobs", "out", "progress"))
     results = {
         "experiment": "playworld",
         "paper": PAPER,
@@ -964,7 +919,7 @@ def run(cfg: PlayworldConfig) -> dict[str, Any]:
         )
     np.savez_compressed(out / "curves.npz", **arrays)  # type: ignore[arg-type]
     _plot(cfg, runs, out)
-    atomic_write_bytes(out / "summary.md", _summary(cfg, results, runs).encode())
+    write_text(out / "summary.md", _summary(cfg, results, runs))
     timing = {
         "wall_seconds": time.perf_counter() - t0,
         "jobs": check_jobs(cfg.jobs),
@@ -1077,11 +1032,8 @@ def add_cli(subparsers: Any) -> None:
             "help": "how stage one chooses subgoals (smile_sb3.discovery; default %(default)s)",
         },
     }
-    cli["interrupt"] = {}
-    cli["intra_option"] = {}
-    cli["tie_break"] = {"choices": TIE_BREAKS}
-    cli["paper_literal"] = {}
-    cli["engine"] = {"choices": ENGINES}
+    cli.update(interrupt={}, intra_option={}, tie_break=CHOICES["tie_break"], paper_literal={})
+    cli["engine"] = CHOICES["engine"]
     add_dataclass_args(p, PlayworldConfig, only=cli, overrides=cli)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_run_cli)
