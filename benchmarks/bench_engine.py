@@ -250,7 +250,7 @@ def part_table1(args: argparse.Namespace) -> dict[str, Any]:
 # --- 4. Playworld stage two ----------------------------------------------------------------------
 def _pw_seed(task: tuple[Any, int, tuple[str, ...]]) -> dict[str, Any]:
     from smile_sb3.experiments import playworld as pw
-    from smile_sb3.experiments._common import task_seed
+    from smile_sb3.experiments.runner import task_seed
 
     cfg, i, engines = task
     agent, _, _ = pw._develop(cfg, task_seed(cfg.base_seed, i, 0))
@@ -272,8 +272,8 @@ def _pw_seed(task: tuple[Any, int, tuple[str, ...]]) -> dict[str, Any]:
 
 def part_playworld(args: argparse.Namespace) -> dict[str, Any]:
     from smile_sb3.engine import warm_up
-    from smile_sb3.experiments._common import run_tasks
     from smile_sb3.experiments.playworld import PlayworldConfig
+    from smile_sb3.experiments.runner import run_tasks
 
     warm_up()
     cfg = PlayworldConfig(progress=False, paper_literal=True)  # the committed results' learner

@@ -32,7 +32,6 @@ from typing import Any
 
 import numpy as np
 
-from smile_sb3.experiments._common import run_tasks, task_seed
 from smile_sb3.experiments.four_room import (
     _KEY_TASK,
     METHODS,
@@ -44,6 +43,7 @@ from smile_sb3.experiments.four_room import (
     learn_goal,
     learn_goal_compiled,
 )
+from smile_sb3.experiments.runner import run_tasks, task_seed
 from smile_sb3.options import OptionSet
 from smile_sb3.tabular import PAPER_LITERAL
 

@@ -57,7 +57,8 @@ import numpy as np
 import smile_sb3
 from smile_sb3 import OptionQLearning, OptionSet, OptionsWrapper, SMILe, StateIndexer
 from smile_sb3._lock import lock_output
-from smile_sb3.experiments._common import bootstrap_ci, run_tasks, task_seed
+from smile_sb3.experiments.runner import run_tasks, task_seed
+from smile_sb3.experiments.stats import bootstrap_ci
 from smile_sb3.options import atomic_write_bytes
 from smile_sb3.wrappers.minigrid import MiniGridState, make_minigrid
 

@@ -62,6 +62,18 @@ FLOORS: list[tuple[str, ...]] = [
         "smile_sb3.callbacks",
     ),
 ]
+EXPERIMENT_FLOORS: list[tuple[str, ...]] = [
+    ("four_room", "compare", "sweep", "playworld", "_common", "_engine"),
+    ("report", "stats"),
+    ("protocol",),
+    ("runner",),
+    ("analysis",),
+    ("settings",),
+]
+"""The rooms of ``smile_sb3.experiments`` (issue 24), top-down: the experiments (and the
+deprecated forwarders ``_common`` / ``_engine``), the report and statistics, the protocol, the
+runner, the exact analysis, and the settings at the bottom; the package ``__init__`` imports
+nothing."""
 FORWARDS = {
     ("smile_sb3.smdp_dqn.skill_learner", "smile_sb3.skills.dqn"),
     ("smile_sb3.smdp_dqn", "smile_sb3.skills.dqn"),
@@ -257,6 +269,63 @@ def test_no_import_circle() -> None:
 def test_the_deprecated_forwards_are_the_listed_ones() -> None:
     forwards = {(e.source, e.target) for e in all_edges() if e.forward and _runs_up(e)}
     assert forwards == FORWARDS
+
+
+def _room(module: str) -> int | None:
+    prefix = "smile_sb3.experiments."
+    if not module.startswith(prefix):
+        return None
+    name = module[len(prefix) :]
+    return next((i for i, room in enumerate(EXPERIMENT_FLOORS) if name in room), None)
+
+
+def test_every_experiments_module_has_a_room() -> None:
+    names = sorted(m for m in package_modules() if m.startswith("smile_sb3.experiments."))
+    assert "smile_sb3.experiments.protocol" in names
+    missing = [m for m in names if _room(m) is None]
+    assert not missing, f"place these modules in EXPERIMENT_FLOORS: {missing}"
+
+
+def test_the_experiments_rooms_import_downwards_only() -> None:
+    """experiments > report / stats > protocol > runner > analysis > settings (issue 24)."""
+    upward = []
+    for e in all_edges():
+        src, dst = _room(e.source), _room(e.target)
+        if e.target == "smile_sb3.experiments" and e.source.startswith("smile_sb3.experiments."):
+            continue  # the parent package, imported implicitly
+        if src is not None and e.target == "smile_sb3.experiments":
+            upward.append(f"{e.source}:{e.line} imports the experiments package")
+        elif src is not None and dst is not None and dst < src:
+            upward.append(f"{e.source}:{e.line} imports {e.target}")
+    assert not upward, "imports up the experiments' rooms:\n" + "\n".join(upward)
+
+
+def test_the_rooms_walk_would_see_an_upward_import() -> None:
+    assert _room("smile_sb3.experiments.settings") > _room("smile_sb3.experiments.protocol")
+    assert _room("smile_sb3.experiments.stats") < _room("smile_sb3.experiments.runner")
+    assert _room("smile_sb3.smile") is None
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "name"),
+    [
+        ("_common", "runner", "task_seed"),
+        ("_common", "runner", "run_tasks"),
+        ("_common", "settings", "add_dataclass_args"),
+        ("_common", "stats", "bootstrap_ci"),
+        ("_common", "analysis", "diffusion_times"),
+        ("_engine", "settings", "check_engine"),
+        ("_engine", "protocol", "choose_engine"),
+    ],
+)
+def test_old_experiment_paths_give_the_moved_objects(old: str, new: str, name: str) -> None:
+    module = importlib.import_module(f"smile_sb3.experiments.{old}")
+    assert name in module.__all__
+    with pytest.warns(DeprecationWarning, match=f"moved to smile_sb3.experiments.{new}"):
+        obj = getattr(module, name)
+    assert obj is getattr(importlib.import_module(f"smile_sb3.experiments.{new}"), name)
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        module.nothing  # noqa: B018
 
 
 @pytest.mark.parametrize(
