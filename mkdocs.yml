@@ -91,3 +91,4 @@ nav:
       - smile_sb3.envs: api/envs.md
       - smile_sb3.callbacks: api/callbacks.md
       - smile_sb3.plotting: api/plotting.md
+      - smile_sb3.experiments: api/experiments.md

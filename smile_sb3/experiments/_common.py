@@ -30,8 +30,14 @@ _MOVED = {name: room for room, names in _ROOMS.items() for name in names.split()
 __all__ = sorted(_MOVED)  # resolved by __getattr__
 
 
+def forward(module: str, moved: dict[str, str], name: str) -> Any:
+    """``name`` of the room ``moved[name]`` of the experiments, with a ``DeprecationWarning``
+    that ``module.name`` moved there (for the deprecated modules' ``__getattr__``)."""
+    if name not in moved:
+        raise AttributeError(f"module {module!r} has no attribute {name!r}")
+    new = f"smile_sb3.experiments.{moved[name]}"
+    return warn_moved(getattr(importlib.import_module(new), name), f"{module}.{name}", new, 4)
+
+
 def __getattr__(name: str) -> Any:
-    if name not in _MOVED:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    new = f"smile_sb3.experiments.{_MOVED[name]}"
-    return warn_moved(getattr(importlib.import_module(new), name), f"{__name__}.{name}", new)
+    return forward(__name__, _MOVED, name)

@@ -74,6 +74,7 @@ from smile_sb3.experiments.settings import (
     check_engine,
     check_jobs,
     dataclass_from_args,
+    learner_arguments,
     results_config,
     task_learner_kwargs,
     with_defaults,
@@ -243,25 +244,17 @@ class _PhaseRecorder(DevelopmentCallback):
         self.log = log
         self.phases: list[dict[str, Any]] = []
 
-    def on_babbling_end(self, agent: SMILe, record: Any) -> None:
+    def _cut(self, kind: str, agent: SMILe, record: Any) -> None:
+        log = self.log.cut()
         self.phases.append(
-            {
-                "kind": "babbling",
-                "iteration": record.iteration,
-                "skills": len(agent.options),
-                **self.log.cut(),
-            }
+            {"kind": kind, "iteration": record.iteration, "skills": len(agent.options), **log}
         )
 
+    def on_babbling_end(self, agent: SMILe, record: Any) -> None:
+        self._cut("babbling", agent, record)
+
     def on_acquisition_end(self, agent: SMILe, record: Any, option: Option) -> None:
-        self.phases.append(
-            {
-                "kind": "acquisition",
-                "iteration": record.iteration,
-                "skills": len(agent.options),
-                **self.log.cut(),
-            }
-        )
+        self._cut("acquisition", agent, record)
 
 
 def _event_counts(events: Sequence[tuple[int, str]]) -> dict[str, int]:
@@ -311,14 +304,7 @@ def _stage_two(
         gamma=cfg.gamma,
         max_option_steps=cfg.max_option_steps,
     )
-    model = OptionQLearning(
-        env,
-        learning_rate=cfg.learning_rate,
-        exploration_rate=cfg.exploration_rate,
-        gamma=cfg.gamma,
-        seed=seed,
-        **task_learner_kwargs(cfg),
-    )
+    model = OptionQLearning(env, **learner_arguments(cfg, seed))
     set_task = env.get_wrapper_attr("set_task")
     for task in cfg.tasks:
         set_task(task)  # the next episode is rewarded for the new task; Q is kept
@@ -357,13 +343,9 @@ def _stage_two_compiled(
     model = CompiledQLearning(
         world,
         arrays,
-        learning_rate=cfg.learning_rate,
-        exploration_rate=cfg.exploration_rate,
-        gamma=cfg.gamma,
-        seed=seed,
         max_option_steps=cfg.max_option_steps,
         step_cap=cfg.episode_step_cap,
-        **task_learner_kwargs(cfg),
+        **learner_arguments(cfg, seed),
     )
     for task in cfg.tasks:
         env.set_task(task)
@@ -979,61 +961,31 @@ def add_cli(subparsers: Any) -> None:
         "Q-learning with primitives vs Q-learning with the SMILe options on tasks 1-5 in turn. "
         "Writes results.json, summary.md and fig5/6/7 PNGs to --out.",
     )
-    pos = _positive_int
-    # the fields with an option, in the order of --help, and how each is parsed and described
+    pos = {"type": _positive_int}
+    # the fields with an option, in the order of --help, and how each is parsed (the help: the
+    # field's docstring)
     cli: dict[str, dict[str, Any]] = {
-        "seeds": {"type": pos, "help": "runs (default %(default)s)"},
-        "jobs": {"help": "worker processes, 0 = all CPUs (default 1; results do not depend on it)"},
-        "out": {"help": "output folder (default %(default)s)"},
-        "base_seed": {"type": _nonneg_int, "help": "root seed"},
-        "max_skills": {
-            "type": _skills_arg,
-            "help": "cap on skills, 'none' = until the interest flattens (default %(default)s)",
-        },
-        "tasks": {
-            "type": _tasks_arg,
-            "help": "stage-two tasks in order, comma-separated (default 1,2,3,4,5)",
-        },
-        "task_episodes": {
-            "type": pos,
-            "help": "episodes per task before the reward is switched (default %(default)s)",
-        },
-        "episode_step_cap": {
-            "type": pos,
-            "help": "stage-two TimeLimit, primitive steps (default %(default)s)",
-        },
-        "development_episode_steps": {
-            "type": pos,
-            "help": "stage-one TimeLimit, primitive steps (default %(default)s)",
-        },
-        "babbling_episodes": {
-            "type": pos,
-            "help": "episodes per babbling phase (default %(default)s)",
-        },
-        "acquisition_episodes": {
-            "type": pos,
-            "help": "episodes per skill acquisition phase (default %(default)s)",
-        },
-        "acquisition_episode_steps": {
-            "type": pos,
-            "help": "decisions per acquisition episode, at most (default %(default)s)",
-        },
-        "max_option_steps": {
-            "type": pos,
-            "help": "cap on one option execution, primitive steps (default %(default)s)",
-        },
-        "option_rule": {
-            "choices": ("smile", "learned"),
-            "help": "'smile': options as SMILe makes them; 'learned': initiation and termination "
-            "limited to the states where the option learned a value (default %(default)s)",
-        },
-        "subgoal_rule": {
-            "choices": tuple(r for r in SUBGOAL_RULES if r != "hallways"),
-            "help": "how stage one chooses subgoals (smile_sb3.discovery; default %(default)s)",
-        },
+        "seeds": pos,
+        "jobs": {},
+        "out": {},
+        "base_seed": {"type": _nonneg_int},
+        "max_skills": {"type": _skills_arg, "metavar": "N|none"},
+        "tasks": {"type": _tasks_arg, "metavar": "1,2,3,4,5"},
+        "task_episodes": pos,
+        "episode_step_cap": pos,
+        "development_episode_steps": pos,
+        "babbling_episodes": pos,
+        "acquisition_episodes": pos,
+        "acquisition_episode_steps": pos,
+        "max_option_steps": pos,
+        "option_rule": {"choices": ("smile", "learned")},
+        "subgoal_rule": {"choices": tuple(r for r in SUBGOAL_RULES if r != "hallways")},
+        "interrupt": {},
+        "intra_option": {},
+        "tie_break": CHOICES["tie_break"],
+        "paper_literal": {},
+        "engine": CHOICES["engine"],
     }
-    cli.update(interrupt={}, intra_option={}, tie_break=CHOICES["tie_break"], paper_literal={})
-    cli["engine"] = CHOICES["engine"]
     add_dataclass_args(p, PlayworldConfig, only=cli, overrides=cli)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_run_cli)

@@ -40,7 +40,7 @@ from smile_sb3.experiments.settings import (
     ProtocolSettings,
     check_engine,
     check_jobs,
-    task_learner_kwargs,
+    learner_arguments,
 )
 from smile_sb3.options import OptionSet
 from smile_sb3.smile import SMILe
@@ -285,16 +285,12 @@ def learn_goal(
     base = FourRoomEnv(cfg.map, cfg.failure_prob, goal=int(goal))
     inner: Any = TimeLimit(base, cfg.step_cap) if cfg.step_cap > 0 else base
     env = OptionsWrapper(inner, options, gamma=cfg.gamma, max_option_steps=cfg.option_cap)
-    model = OptionQLearning(
-        env,
-        learning_rate=cfg.learning_rate,
-        exploration_rate=cfg.exploration_rate,
-        gamma=cfg.gamma,
-        seed=seed,
-        **task_learner_kwargs(cfg),
-    )
+    model = OptionQLearning(env, **learner_arguments(cfg, seed))
     model.learn(2**62, max_episodes=cfg.episodes, log_interval=0)
-    lengths = list(model.episode_lengths)
+    return _record(cfg, model, list(model.episode_lengths))
+
+
+def _record(cfg: ProtocolSettings, model: Any, lengths: list[int]) -> dict[str, Any]:
     cap = cfg.step_cap
     return {
         "steps": int(model.num_primitive_steps),
@@ -362,23 +358,12 @@ def learn_goal_compiled(
     model = CompiledQLearning(
         world,
         options,
-        learning_rate=cfg.learning_rate,
-        exploration_rate=cfg.exploration_rate,
-        gamma=cfg.gamma,
-        seed=seed,
         max_option_steps=cfg.option_cap,
         step_cap=cfg.step_cap or None,
-        **task_learner_kwargs(cfg),
+        **learner_arguments(cfg, seed),
     )
     model.learn(cfg.episodes)
-    lengths = model.episode_lengths.tolist()
-    cap = cfg.step_cap
-    return {
-        "steps": int(model.num_primitive_steps),
-        "lengths": lengths,
-        "truncated": sum(1 for x in lengths if cap > 0 and x >= cap),
-        "decisions": int(model.num_timesteps),
-    }
+    return _record(cfg, model, model.episode_lengths.tolist())
 
 
 GoalTask = tuple[ProtocolSettings, Hashable, int, int, int]

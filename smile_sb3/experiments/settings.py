@@ -63,6 +63,7 @@ __all__ = [
     "check_jobs",
     "dataclass_field_docs",
     "dataclass_from_args",
+    "learner_arguments",
     "option_termination_argument",
     "results_config",
     "split_list",
@@ -161,6 +162,19 @@ def task_learner_kwargs(cfg: Any) -> dict[str, Any]:
         "interrupt": cfg.interrupt,
         "intra_option": cfg.intra_option,
         "tie_break": cfg.tie_break,
+    }
+
+
+def learner_arguments(cfg: Any, seed: int) -> dict[str, Any]:
+    """Keyword arguments of a task learner (``OptionQLearning`` or ``CompiledQLearning``):
+    the config's ``learning_rate``, ``exploration_rate``, ``gamma``, the mechanisms of
+    :func:`task_learner_kwargs`, and ``seed``."""
+    return {
+        "learning_rate": cfg.learning_rate,
+        "exploration_rate": cfg.exploration_rate,
+        "gamma": cfg.gamma,
+        "seed": seed,
+        **task_learner_kwargs(cfg),
     }
 
 
@@ -291,10 +305,10 @@ class SkillSettings:
     """SMILe's skill acquisition, in both worlds."""
 
     acquisition_episode_steps: int = 200
-    """decisions per acquisition episode, at most (SMILe's default)"""
+    """decisions per acquisition episode, at most (SMILe's default: 200)"""
     max_option_steps: int = 1000
     """cap on one option execution in primitive steps, in development and tasks (SMILe's
-    default; in Four-Room 0: none)"""
+    default: 1000; in Four-Room 0: none)"""
     subgoal_rule: str = "smile"
     """how SMILe chooses subgoals (smile_sb3.discovery): smile (Eq. 1-2, the paper),
     betweenness, eigenoptions, covering, random, hallways (a Four-Room oracle)"""
@@ -501,7 +515,7 @@ def add_dataclass_args(
         if name in skipped:
             continue
         default = getattr(inst, name)
-        text = docs.get(name, "")
+        text = docs.get(name, "").replace("``", "").rstrip(".")
         kwargs: dict[str, Any]
         if isinstance(default, bool):
             kwargs = {
