@@ -317,7 +317,8 @@ def test_option_termination_auto_is_learned_and_the_papers_with_paper_literal() 
     assert FourRoomConfig(paper_literal=True).resolved_option_termination == "subgoal"
     explicit = FourRoomConfig(paper_literal=True, option_termination="learned")
     assert explicit.smile_arguments()["option_termination"] == "learned"
-    assert FourRoomConfig().smile_arguments()["option_termination"] == "learned"
+    # "auto" without paper_literal leaves the default to SMILe (resolved there alone)
+    assert FourRoomConfig().smile_arguments()["option_termination"] is None
     with pytest.raises(ValueError, match="option_termination must be 'auto', 'subgoal'"):
         FourRoomConfig(option_termination="never").validate()
     with pytest.raises(SystemExit):

@@ -14,7 +14,7 @@ import pytest
 
 from smile_sb3.envs import FourRoomEnv
 from smile_sb3.experiments import four_room as fr
-from smile_sb3.experiments import sweep
+from smile_sb3.experiments import protocol, sweep
 
 TINY = dict(
     goals=3,
@@ -44,14 +44,14 @@ def tiny(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict[str, Any], Path
     """One tiny sweep (jobs=1), with the number of SMILe development runs it made."""
     out = tmp_path_factory.mktemp("sweep1")
     calls = []
-    real = fr.develop_smile
+    real = protocol.develop_smile
 
     def counting(cfg: fr.FourRoomConfig, dev: int, until_flat: bool = False) -> dict[str, Any]:
         calls.append((cfg.map, cfg.seed, dev))
         return real(cfg, dev, until_flat)
 
     mp = pytest.MonkeyPatch()
-    mp.setattr(fr, "develop_smile", counting)
+    mp.setattr(protocol, "develop_smile", counting)
     try:
         res = sweep.run(_cfg(out))
     finally:

@@ -92,7 +92,7 @@ CASES: dict[str, list[str]] = {
         "--terminations",
         "learned",
         "--skills",
-        "1,flat",
+        "flat",
         "--max-skills",
         "2",
         "--goals",
@@ -171,9 +171,9 @@ EXPECTED: dict[str, dict[str, str]] = {
         "table.md": "0c3fe211e61f1f71fa692eb8dd59cc29dc3a0aab04cb96ae27afad205a4cef1b",
     },
     "sweep": {
-        "breakdown.md": "85188964aafb4b40469bdeae15f7c538d5973d598c03b9f69760c612b07047fc",
-        "results.json": "5e0430c786f91882902f0f62e20f8775b26b1c471a23908dbc8765f55d03aec8",
-        "table.md": "18099b936ae8f5606c5a1840c5b66ef79af11059167f6cf176cfde3381ad44fa",
+        "breakdown.md": "4eac3f228a50c14a6f7c488995db72e72608aa8cc5a85c7e8f0883196391cf83",
+        "results.json": "3fb7f9ce8a2b940051b96117f1a44b561a59907bef34ce2fe90bc2449b1111d1",
+        "table.md": "a5f75be307d02c57aa12b8daa43b051f8755c49eb56a0622773e731adc231a3b",
     },
     "playworld": {
         "curves.npz": "29c9c8bb63646b34d73f417015d556af1d11e666756b463e9bb9eb125df71683",

@@ -203,6 +203,10 @@ class Backend:
         progress: show progress bars (local backend).
         backend: ``"local"`` or ``"ray"``.
         address: the Ray cluster (empty: a local Ray instance, started and shut down here).
+
+    Example:
+        >>> Backend(jobs=1, progress=False).map(abs, [-2, 3])
+        [2, 3]
     """
 
     def __init__(

@@ -120,7 +120,14 @@ def check_engine(value: Any) -> str:
 
 
 def check_ints(obj: Any, names: Iterable[str], minimum: int) -> None:
-    """Raise ``ValueError`` naming the first of the fields ``names`` not an int ``>= minimum``."""
+    """Raise ``ValueError`` naming the first of the fields ``names`` not an int ``>= minimum``.
+
+    Example:
+        >>> check_ints(GoalSettings(goals=0), ("episodes", "goals"), 1)
+        Traceback (most recent call last):
+            ...
+        ValueError: goals must be an integer >= 1, got 0
+    """
     for name in names:
         v = getattr(obj, name)
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < minimum:
@@ -168,7 +175,14 @@ def task_learner_kwargs(cfg: Any) -> dict[str, Any]:
 def learner_arguments(cfg: Any, seed: int) -> dict[str, Any]:
     """Keyword arguments of a task learner (``OptionQLearning`` or ``CompiledQLearning``):
     the config's ``learning_rate``, ``exploration_rate``, ``gamma``, the mechanisms of
-    :func:`task_learner_kwargs`, and ``seed``."""
+    :func:`task_learner_kwargs`, and ``seed``.
+
+    Example:
+        >>> sorted(learner_arguments(TaskLearnerSettings(paper_literal=True), seed=3).items())
+        ... # doctest: +NORMALIZE_WHITESPACE
+        [('exploration_rate', 0.2), ('gamma', 0.95), ('interrupt', False), ('intra_option', False),
+         ('learning_rate', 0.6), ('seed', 3), ('tie_break', 'random')]
+    """
     return {
         "learning_rate": cfg.learning_rate,
         "exploration_rate": cfg.exploration_rate,
@@ -468,6 +482,9 @@ def dataclass_field_docs(cls: type) -> dict[str, str]:
                 and isinstance(b.value.value, str)
             ):
                 docs[a.target.id] = " ".join(b.value.value.split())
+    if dataclasses.is_dataclass(cls):  # its fields only, not its class variables
+        names = {f.name for f in dataclasses.fields(cls)}
+        docs = {k: v for k, v in docs.items() if k in names}
     return docs
 
 
@@ -477,7 +494,12 @@ def _field_order(cls: type) -> list[str]:
 
 
 def results_config(cfg: Any, drop: Iterable[str]) -> dict[str, Any]:
-    """The fields of ``cfg`` that determine its results, in its ``FIELD_ORDER``."""
+    """The fields of ``cfg`` that determine its results, in its ``FIELD_ORDER``.
+
+    Example:
+        >>> results_config(RunSettings(), ("jobs", "out"))
+        {'progress': True, 'engine': 'compiled'}
+    """
     d = dataclasses.asdict(cfg)
     skipped = set(drop)
     return {k: d[k] for k in _field_order(type(cfg)) if k not in skipped}
