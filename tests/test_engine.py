@@ -655,7 +655,8 @@ def test_task_switching_keeps_q_and_counts() -> None:
 
 # --- 6. the experiments' engine choice -------------------------------------------------------
 def test_experiments_fall_back_to_the_python_path_and_say_why(capsys) -> None:
-    from smile_sb3.experiments._engine import check_engine, choose_engine
+    from smile_sb3.experiments.protocol import choose_engine
+    from smile_sb3.experiments.settings import check_engine
 
     def world() -> TabularWorld:
         return TabularWorld.from_env(FourRoomEnv("10x10", goal=3))

@@ -14,18 +14,17 @@ import pytest
 from smile_sb3 import Option, OptionSet, OptionsWrapper
 from smile_sb3.cli import main
 from smile_sb3.envs import FourRoomEnv
-from smile_sb3.experiments._common import (
-    bootstrap_ci,
-    dataclass_field_docs,
+from smile_sb3.experiments.analysis import (
     decision_model,
     diffusion_time,
     diffusion_times,
     mean_first_passage_times,
     option_models,
-    run_tasks,
-    task_seed,
 )
 from smile_sb3.experiments.four_room import METHODS, FourRoomConfig, format_table, run
+from smile_sb3.experiments.runner import run_tasks, task_seed
+from smile_sb3.experiments.settings import dataclass_field_docs
+from smile_sb3.experiments.stats import bootstrap_ci
 
 TINY = [
     "--goals", "10", "--seeds", "1", "--episodes", "4", "--density-runs", "2",
@@ -313,8 +312,10 @@ def test_task_learner_flags_reach_the_tasks_not_the_development(tmp_path: Path) 
 
 
 def test_option_termination_auto_is_learned_and_the_papers_with_paper_literal() -> None:
-    assert FourRoomConfig().resolved_option_termination == "learned"
-    assert FourRoomConfig(paper_literal=True).resolved_option_termination == "subgoal"
+    with pytest.warns(DeprecationWarning, match="resolved_option_termination is deprecated"):
+        assert FourRoomConfig().resolved_option_termination == "learned"
+    with pytest.warns(DeprecationWarning, match="resolved_option_termination is deprecated"):
+        assert FourRoomConfig(paper_literal=True).resolved_option_termination == "subgoal"
     explicit = FourRoomConfig(paper_literal=True, option_termination="learned")
     assert explicit.smile_arguments()["option_termination"] == "learned"
     # "auto" without paper_literal leaves the default to SMILe (resolved there alone)

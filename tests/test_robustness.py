@@ -18,7 +18,7 @@ from smile_sb3.cli import main
 _POOL_PARENT = """
 import os, sys, time
 from pathlib import Path
-from smile_sb3.experiments._common import run_tasks
+from smile_sb3.experiments.runner import run_tasks
 
 def work(i):
     Path(sys.argv[1], f"worker{i}.{os.getpid()}").write_text("")

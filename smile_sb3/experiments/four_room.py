@@ -266,6 +266,15 @@ def format_table(results: dict[str, Any]) -> str:
 
 
 # --- figures -----------------------------------------------------------------------------------
+def subgoal_counts(cfg: FourRoomConfig, subgoals: list[list[int]]) -> np.ndarray:
+    """How often each state was the subgoal of each iteration: shape ``(skills, n_states)``."""
+    counts = np.zeros((cfg.skills, FourRoomEnv(cfg.map).n_states), dtype=np.int64)
+    for sg in subgoals:
+        for k, s in enumerate(sg):
+            counts[k, s] += 1
+    return counts
+
+
 def plot_subgoal_density(cfg: FourRoomConfig, subgoals: list[list[int]], path: Path) -> np.ndarray:
     """Fig. 3: how often each state was chosen as a subgoal over the development runs.
 
@@ -275,10 +284,7 @@ def plot_subgoal_density(cfg: FourRoomConfig, subgoals: list[list[int]], path: P
     plt = pyplot()
 
     env = FourRoomEnv(cfg.map, cfg.failure_prob)
-    counts = np.zeros((cfg.skills, env.n_states), dtype=np.int64)
-    for sg in subgoals:
-        for k, s in enumerate(sg):
-            counts[k, s] += 1
+    counts = subgoal_counts(cfg, subgoals)
     n_runs = len(subgoals)
     fig = plt.figure(figsize=(11, 5.2))
     gs = fig.add_gridspec(
@@ -435,11 +441,8 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
         results["subgoal_density"] = counts.tolist()
         plot_learning_curves(curves, cfg.episodes, out / "learning_curves.png")
     else:
-        dens = np.zeros((cfg.skills, env.n_states), dtype=np.int64)
-        for rec in smile_dev:
-            for k, s in enumerate(rec["subgoals"]):
-                dens[k, s] += 1
-        results["subgoal_density"] = dens.tolist()
+        counts = subgoal_counts(cfg, [d["subgoals"] for d in smile_dev])
+        results["subgoal_density"] = counts.tolist()
     t_end = time.perf_counter()
     dev_steps = sum(d["primitive_steps"] for d in dev)
     timing = {
