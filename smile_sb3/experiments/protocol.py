@@ -1,4 +1,4 @@
-"""The one protocol under every experiment: develop option sets, run goal tasks, return arrays.
+"""The one protocol under every experiment: develop option sets, run goal tasks, in task order.
 
 Read top-down:
 
