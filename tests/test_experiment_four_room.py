@@ -106,7 +106,7 @@ def test_step_cap_and_hyperparameters_are_used(
     assert any((np.asarray(capped["totals"][m]) == 3 * 30).any() for m in METHODS)
     # the task learners (on either engine) get the configured hyperparameters
     import smile_sb3.engine as engine_mod
-    import smile_sb3.experiments.four_room as four_room
+    import smile_sb3.experiments.protocol as protocol
 
     seen: list[tuple[str, float, float, float]] = []
 
@@ -117,7 +117,7 @@ def test_step_cap_and_hyperparameters_are_used(
 
         return make
 
-    monkeypatch.setattr(four_room, "OptionQLearning", spy("python", four_room.OptionQLearning))
+    monkeypatch.setattr(protocol, "OptionQLearning", spy("python", protocol.OptionQLearning))
     monkeypatch.setattr(
         engine_mod, "CompiledQLearning", spy("compiled", engine_mod.CompiledQLearning)
     )
