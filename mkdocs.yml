@@ -74,6 +74,8 @@ nav:
   - Results:
       - Reproduction results: results.md
       - How the numbers are made: numbers.md
+  - Contributing:
+      - Mutation testing: testing.md
   - API reference:
       - Overview: api/index.md
       - smile_sb3: api/smile_sb3.md

@@ -60,6 +60,23 @@ WORK = ROOT / "mutants"
 DISABLED = ["string.wrap", "string.lower", "string.upper"]
 
 
+# Each mutant's test run is a pytest.main() in a process forked from one that imported torch, scipy
+# and gymnasium: the plugins that gc.collect() at the end of every session (unraisableexception,
+# threadexception) took 2 of its 4 seconds, and loading every installed plugin (entry points)
+# another half second. They are off (PYTEST_DISABLE_PLUGIN_AUTOLOAD=1 and these -p flags), with
+# hypothesis's plugin loaded by name; nothing here decides a verdict.
+PYTEST_ARGS = [
+    "-p",
+    "no:cacheprovider",
+    "-p",
+    "no:unraisableexception",
+    "-p",
+    "no:threadexception",
+    "-p",
+    "_hypothesis_pytestplugin",
+]
+
+
 @dataclass(frozen=True)
 class Module:
     """One module (or package) to mutate, with the tests that cover it."""
@@ -172,7 +189,7 @@ def _pyproject_for(module: Module) -> str:
         **base,
         "only_mutate": module.paths,
         "pytest_add_cli_args_test_selection": module.tests,
-        "pytest_add_cli_args": ["-p", "no:cacheprovider"],
+        "pytest_add_cli_args": PYTEST_ARGS,
         "disable_mutation_types": DISABLED,
         **module.extra,
     }
@@ -215,7 +232,12 @@ def prepare(key: str, module: Module, fresh: bool) -> Path:
 def run_mutmut(key: str, work: Path, jobs: int) -> float:
     log = WORK / f"{key}.log"
     cmd = ["nice", "-n", "10", sys.executable, "-m", "mutmut", "run", "--max-children", str(jobs)]
-    env = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1", "MPLBACKEND": "Agg"}
+    env = {
+        **os.environ,
+        "PYTHONDONTWRITEBYTECODE": "1",
+        "MPLBACKEND": "Agg",
+        "PYTEST_DISABLE_PLUGIN_AUTOLOAD": "1",
+    }
     t = time.perf_counter()
     with open(log, "w", encoding="utf-8") as f:
         proc = subprocess.run(cmd, cwd=work, stdout=f, stderr=subprocess.STDOUT, env=env)
@@ -388,6 +410,7 @@ def main(argv: list[str] | None = None) -> None:
             mutmut=mutmut.__version__ if hasattr(mutmut, "__version__") else "?",
             python=sys.version.split()[0],
             jobs=args.jobs,
+            order=list(MODULES),
         )
         equivalent = load_equivalent()
         for key in keys:
@@ -397,6 +420,7 @@ def main(argv: list[str] | None = None) -> None:
             entry = collect(key, work, equivalent.get(key, {}))
             entry["seconds"] = seconds
             results["modules"][key] = entry
+            results["total_seconds"] = sum(e["seconds"] for e in results["modules"].values())
             target.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
             print(
                 f"[{key}] {entry['mutants']} mutants, {entry['killed']} killed, "

@@ -740,6 +740,32 @@ def minigrid_ratio(res: dict[str, Any]) -> str:
     return f"{res['speed']['adapter_over_minigrid']:.1f}x"
 
 
+@renderer("mutation.table", "mutation/results.json", "mutation/before.json")
+def mutation_table(after: dict[str, Any], before: dict[str, Any]) -> str:
+    """Mutation testing (benchmarks/mutation.py): kill rate per module, before and after."""
+    rows = []
+    for key in after["order"]:
+        a, b = after["modules"].get(key), before["modules"].get(key)
+        rate_b = f"{100 * b['kill_rate']:.1f}%" if b else "not run"
+        if a is None:
+            rows.append([f"`{key}`", "not run", "", "", "", rate_b, "not run", ""])
+            continue
+        rows.append(
+            [
+                f"`{key}`",
+                str(a["mutants"]),
+                str(a["killed"] + a["timeout"]),
+                str(a["survived"] + a["no_tests"] + a["other"] - a["equivalent"]),
+                str(a["equivalent"]),
+                rate_b,
+                f"{100 * a['kill_rate']:.1f}%",
+                _seconds(a["seconds"]),
+            ]
+        )
+    header = ["module", "mutants", "killed", "not killed", "equivalent", "before", "after", "time"]
+    return _table(header, rows)
+
+
 # --- command line --------------------------------------------------------------------------------
 def _check_all(root: Path, results: Path) -> list[Mismatch]:
     bad: list[Mismatch] = []
