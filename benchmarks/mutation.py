@@ -290,22 +290,27 @@ def collect(key: str, work: Path, equivalent: dict[str, str]) -> dict[str, Any]:
     counts = {s: 0 for s in ("killed", "timeout", "survived", "no tests", "other")}
     for status in status_by_name.values():
         counts[status if status in counts else "other"] += 1
-    equiv = sorted(n for n in equivalent if n in not_killed)
-    stale = sorted(n for n in equivalent if n not in not_killed)
-    total = len(status_by_name)
-    detected = counts["killed"] + counts["timeout"]
-    return {
-        "mutants": total,
+    entry = {
+        "mutants": len(status_by_name),
         "killed": counts["killed"],
         "timeout": counts["timeout"],
         "survived": counts["survived"],
         "no_tests": counts["no tests"],
         "other": counts["other"],
-        "equivalent": len(equiv),
-        "kill_rate": detected / (total - len(equiv)) if total > len(equiv) else 1.0,
         "not_killed": not_killed,
-        "stale_equivalent": stale,
     }
+    return apply_equivalent(entry, equivalent)
+
+
+def apply_equivalent(entry: dict[str, Any], equivalent: dict[str, str]) -> dict[str, Any]:
+    """Set ``equivalent``, ``kill_rate`` and ``stale_equivalent`` of a module's entry from the
+    module's table of equivalent.toml (mutants listed there that were not killed)."""
+    equiv = [n for n in equivalent if n in entry["not_killed"]]
+    total, detected = entry["mutants"], entry["killed"] + entry["timeout"]
+    entry["equivalent"] = len(equiv)
+    entry["kill_rate"] = detected / (total - len(equiv)) if total > len(equiv) else 1.0
+    entry["stale_equivalent"] = sorted(n for n in equivalent if n not in entry["not_killed"])
+    return entry
 
 
 def load_equivalent() -> dict[str, dict[str, str]]:

@@ -83,9 +83,13 @@ class TransitionModel:
         else:
             triples, counts = np.unique(np.stack([s, a, s2], axis=1), axis=0, return_counts=True)
         model.action_counts = dict(zip(map(tuple, triples.tolist()), counts.tolist()))
-        pair, pair_counts = np.unique(triples[:, 0] * n_s + triples[:, 2], return_inverse=True)
-        totals = np.bincount(pair_counts.ravel(), weights=counts, minlength=pair.size)
-        si, sj = np.divmod(pair, n_s)
+        if n_s * n_s < 2**62:  # one int64 key per (s, s') pair
+            pair, pair_counts = np.unique(triples[:, 0] * n_s + triples[:, 2], return_inverse=True)
+            si, sj = np.divmod(pair, n_s)
+        else:  # ids near 2**31 and above: the key would overflow int64
+            pairs, pair_counts = np.unique(triples[:, [0, 2]], axis=0, return_inverse=True)
+            si, sj = pairs[:, 0], pairs[:, 1]
+        totals = np.bincount(pair_counts.ravel(), weights=counts, minlength=si.size)
         model.counts = dict(zip(zip(si.tolist(), sj.tolist()), totals.astype(np.int64).tolist()))
         model.n_updates = int(s.size)
         model._max_id = top

@@ -280,3 +280,41 @@ def test_choose_subgoal_flat_interest() -> None:
     assert c.subgoal == 1 and c.prominence == 0.0
     assert choose_subgoal(np.array([0.0, 1.0, 1.0]), min_prominence=1e-9).reason == "flat"
     assert choose_subgoal(np.array([[1.0, 2.0]])).subgoal == 1  # taken flat
+
+
+def test_global_interest_default_gamma_is_0_9() -> None:
+    # 2-cycle, rho = [1, 0]: I0 = 1 + 0.9 I1, I1 = 0.9 I0 -> I0 = 1 / 0.19
+    P = np.array([[0.0, 1.0], [1.0, 0.0]])
+    np.testing.assert_allclose(global_interest(P, [1, 0]), [1 / 0.19, 0.9 / 0.19], rtol=1e-13)
+    # integer rho, either method
+    np.testing.assert_allclose(global_interest(P, [1, 0], method="iterative"),
+                               [1 / 0.19, 0.9 / 0.19], rtol=1e-11)
+
+
+def test_iterative_no_states() -> None:
+    got = global_interest(np.zeros((0, 0)), [], method="iterative")
+    assert got.shape == (0,) and got.dtype == np.float64
+
+
+def test_iterative_sweeps_stop_at_tol() -> None:
+    # one absorbing state (no BiCGSTAB stage): x_k = 10 (1 - 0.9**(k+1)), change 0.9**k; the
+    # sweeps stop at the first change <= tol (1 - gamma) = 1e-4 (k = 88, error 8.5e-4 <= tol),
+    # well within 100 sweeps
+    got = global_interest(np.ones((1, 1)), [1.0], 0.9, method="iterative", tol=1e-3, max_iter=100)
+    assert abs(got[0] - 10.0) <= 1e-3
+    assert abs(got[0] - 10.0 * (1 - 0.9**89)) <= 1e-12
+
+
+def test_iterative_starts_with_bicgstab() -> None:
+    # gamma 0.999 on a dense random walk: I is about 5e3, so Eq. 2 sweeps alone need about
+    # 34,000 iterations to reach rounding level; the BiCGSTAB stage solves the system first and
+    # the method converges within max_iter=50 iterations of each stage (the sweeps stop at
+    # rounding level: tol (1 - gamma) = 1e-15 lies below it)
+    rng = np.random.default_rng(0)
+    P = rng.random((30, 30))
+    P /= P.sum(axis=1, keepdims=True)
+    rho = rng.normal(size=30) + 5.0
+    exact = global_interest(P, rho, 0.999, method="direct")
+    for M in (P, sp.csr_matrix(P)):
+        got = global_interest(M, rho, 0.999, method="iterative", max_iter=50)
+        np.testing.assert_allclose(got, exact, rtol=1e-12, atol=0)
