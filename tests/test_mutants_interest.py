@@ -85,12 +85,17 @@ def test_controllability_by_hand() -> None:
         warnings.simplefilter("error")  # states an action never tried: no 0/0 warning
         np.testing.assert_allclose(controllability_local_interest(P, [a1, a2]), [LN2, 0.0],
                                    atol=1e-15)
+        # state 1, where no action was tried, has no controllability whatever its entropy
+        np.testing.assert_allclose(controllability_local_interest(P, [a1]), [LN2, 0.0],
+                                   atol=1e-15)
     # the mean over the actions tried: H(S'|0) = ln 2, H(S'|0, a) = ln 2 and 0 -> ln 2 / 2
     half = np.array([[0.5, 0.5], [0.0, 0.0]])
     np.testing.assert_allclose(controllability_local_interest(P, [half, a1]), [LN2 / 2, 0.0],
                                atol=1e-15)
-    # state 1, where no action was tried, has no controllability whatever its entropy (ln 2)
-    np.testing.assert_allclose(controllability_local_interest(P, [a1]), [LN2, 0.0], atol=1e-15)
+    # an action untried in a state does not count there: state 1 is decided by a2 alone
+    swap = np.array([[0.0, 1.0], [1.0, 0.0]])
+    np.testing.assert_allclose(controllability_local_interest(P, [a1, swap]), [LN2, LN2],
+                               atol=1e-15)
     np.testing.assert_allclose(
         controllability_local_interest(sp.csr_matrix(P), [sp.csr_matrix(a1), sp.csr_matrix(a2)]),
         [LN2, 0.0], atol=1e-15)
@@ -217,6 +222,13 @@ def test_bicgstab_solves_the_system_it_states() -> None:
         assert x is not None
         np.testing.assert_array_equal(x0, b)
         assert np.max(np.abs(x - 0.9 * (M @ x) - b)) <= 1e-10
+    # BiCGSTAB's finite termination: an n-state system within n iterations (here 12)
+    n = 12
+    M = rng.random((n, n)) * (rng.random((n, n)) < 0.4) + np.eye(n) * 0.1
+    M /= M.sum(axis=1, keepdims=True)
+    b = rng.normal(size=n)
+    x = mod._bicgstab(M, 0.9, b, b.copy(), 1e-10, n)
+    assert x is not None and np.max(np.abs(x - 0.9 * (M @ x) - b)) <= 1e-10
     # already solved: returned as is
     x = mod._bicgstab(np.eye(2), 0.5, np.array([1.0, 2.0]), np.array([2.0, 4.0]), 1e-12, 10)
     assert x is not None and x.tolist() == [2.0, 4.0]
@@ -318,3 +330,22 @@ def test_iterative_starts_with_bicgstab() -> None:
     for M in (P, sp.csr_matrix(P)):
         got = global_interest(M, rho, 0.999, method="iterative", max_iter=50)
         np.testing.assert_allclose(got, exact, rtol=1e-12, atol=0)
+    # two states too
+    P2 = np.array([[0.25, 0.75], [0.5, 0.5]])
+    exact2 = global_interest(P2, [1.0, 2.0], 0.999, method="direct")
+    got2 = global_interest(P2, [1.0, 2.0], 0.999, method="iterative", max_iter=50)
+    np.testing.assert_allclose(got2, exact2, rtol=1e-12, atol=0)
+
+
+def test_wrap_passes_p_and_the_named_context() -> None:
+    # what LOCAL_INTEREST's entries are made with (at import, before any test runs)
+    def fn(P: object, a: object = "unset", b: object = "unset") -> np.ndarray:
+        return np.array([P, a, b], dtype=object)
+
+    measure = mod._wrap(fn, ("b", "a"))
+    assert measure("P", a=1, b=2, c=3).tolist() == ["P", 2, 1]
+    assert measure("P").tolist() == ["P", None, None]
+    assert mod._wrap(fn)("P", a=1).tolist() == ["P", "unset", "unset"]
+    assert measure.__name__ == "fn" and measure.__doc__ is None
+    fn.__doc__ = "doc"
+    assert mod._wrap(fn).__doc__ == "doc"
