@@ -90,6 +90,11 @@ def _deselect(*ids: str) -> list[str]:
     return [arg for node in ids for arg in ("--deselect", node)]
 
 
+# mutmut's copy of a module holds every mutant as a function with the original's docstring, so
+# --doctest-modules collects each doctest once per mutant: this keeps the original's only
+NO_MUTANT_DOCTESTS = ["-k", "not __mutmut_"]
+
+
 MODULES: dict[str, Module] = {
     "interest": Module(
         ["smile_sb3/interest.py"],
@@ -105,6 +110,7 @@ MODULES: dict[str, Module] = {
             "tests/test_options_io.py",
             "tests/test_mutants_options.py",
             "smile_sb3/options.py",
+            *NO_MUTANT_DOCTESTS,
             # subprocesses (a fresh interpreter does not see the mutant) / slow
             *_deselect(
                 "tests/test_options_io.py::test_network_kind_loads_after_import_smile_sb3_alone",
@@ -117,6 +123,7 @@ MODULES: dict[str, Module] = {
             "tests/test_smdp_dqn.py",
             "tests/test_mutants_buffers.py",
             "smile_sb3/smdp_dqn/buffers.py",
+            *NO_MUTANT_DOCTESTS,
             *_deselect(
                 "tests/test_smdp_dqn.py::test_subproc_vec_env_with_fake_wrapper",
                 "tests/test_smdp_dqn.py::test_subproc_vec_env_with_options_wrapper",
@@ -131,6 +138,7 @@ MODULES: dict[str, Module] = {
             "tests/test_interruption.py",
             "tests/test_mutants_tabular.py",
             "smile_sb3/tabular.py",
+            *NO_MUTANT_DOCTESTS,
         ],
     ),
     "engine_learner": Module(
@@ -144,6 +152,7 @@ MODULES: dict[str, Module] = {
             "tests/test_fa_skills.py",
             "tests/test_mutants_skills.py",
             "smile_sb3/skills",
+            *NO_MUTANT_DOCTESTS,
         ],
     ),
     "wrappers": Module(
@@ -155,6 +164,7 @@ MODULES: dict[str, Module] = {
             "tests/test_options_envs.py",
             "tests/test_mutants_wrappers.py",
             "smile_sb3/wrappers",
+            *NO_MUTANT_DOCTESTS,
             *_deselect(
                 "tests/test_options_envs.py::test_smdp_dqn_trains_over_options",
             ),
@@ -331,26 +341,30 @@ def write_report(results: dict[str, Any], before: dict[str, Any]) -> None:
         "# Mutation testing (mutmut)",
         "",
         "Written by `python benchmarks/mutation.py --modules all --jobs 2` (see its docstring and",
-        "docs/development.md); do not edit by hand. Kill rate = (killed + timeout) / (mutants −",
+        "docs/testing.md); do not edit by hand. Kill rate = (killed + timeout) / (mutants −",
         "equivalent); `no tests` (no selected test calls the function) counts as not killed.",
         f"String-literal mutations are off ({', '.join(DISABLED)}).",
         "",
         f"mutmut {results.get('mutmut', '?')}, Python {results.get('python', '?')}, "
         f"--jobs {results.get('jobs', '?')}.",
         "",
+        "`seconds`: the last run (a re-run re-tests only what changed); `full run`: the run",
+        "that measured `before`, from scratch.",
+        "",
         "| module | mutants | killed | timeout | survived | no tests | equivalent | kill rate "
-        "| before | seconds |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| before | seconds | full run |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for key in MODULES:
-        e = mods.get(key)
+        e, b = mods.get(key), before.get(key)
+        full = f"{b['seconds']:.0f}" if b else ""
         if e is None:
-            lines.append(f"| {key} | not run | | | | | | | {_fmt_rate(before.get(key))} | |")
+            lines.append(f"| {key} | not run | | | | | | | {_fmt_rate(b)} | | {full} |")
             continue
         lines.append(
             f"| {key} | {e['mutants']} | {e['killed']} | {e['timeout']} | {e['survived']} | "
             f"{e['no_tests']} | {e['equivalent']} | {_fmt_rate(e)} | "
-            f"{_fmt_rate(before.get(key))} | {e['seconds']:.0f} |"
+            f"{_fmt_rate(b)} | {e['seconds']:.0f} | {full} |"
         )
     for key in MODULES:
         e = mods.get(key)

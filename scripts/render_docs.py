@@ -747,8 +747,9 @@ def mutation_table(after: dict[str, Any], before: dict[str, Any]) -> str:
     for key in after["order"]:
         a, b = after["modules"].get(key), before["modules"].get(key)
         rate_b = f"{100 * b['kill_rate']:.1f}%" if b else "not run"
+        full = _seconds(b["seconds"]) if b else ""
         if a is None:
-            rows.append([f"`{key}`", "not run", "", "", "", rate_b, "not run", ""])
+            rows.append([f"`{key}`", "not run", "", "", "", rate_b, "not run", "", full])
             continue
         rows.append(
             [
@@ -760,9 +761,11 @@ def mutation_table(after: dict[str, Any], before: dict[str, Any]) -> str:
                 rate_b,
                 f"{100 * a['kill_rate']:.1f}%",
                 _seconds(a["seconds"]),
+                full,
             ]
         )
-    header = ["module", "mutants", "killed", "not killed", "equivalent", "before", "after", "time"]
+    header = ["module", "mutants", "killed", "not killed", "equivalent", "before", "after"]
+    header += ["re-run", "full run"]
     return _table(header, rows)
 
 

@@ -203,3 +203,10 @@ def test_matrices_are_float64() -> None:
     for M in (m.count_matrix(), m.matrix(), empty, *m.action_matrices(2)):
         assert M.dtype == np.float64
     assert m.out_counts().dtype == np.float64 and m.out_counts(np.array([0])).dtype == np.float64
+
+
+def test_empty_model_restricted_matrices_have_the_states_shape() -> None:
+    m = TransitionModel(5)
+    assert m.matrix(np.array([1, 3])).shape == (2, 2)
+    assert m.count_matrix(np.array([1, 3])).shape == (2, 2)
+    assert [a.shape for a in m.action_matrices(2, np.array([1, 3]))] == [(2, 2), (2, 2)]
