@@ -448,9 +448,13 @@ def main(argv: list[str] | None = None) -> None:
                 f"kill rate {100 * entry['kill_rate']:.1f}% ({seconds:.0f} s)",
                 flush=True,
             )
-    after = (
-        json.loads((OUT / "results.json").read_text()) if (OUT / "results.json").exists() else {}
-    )
+    if args.report_only:  # equivalent.toml may have changed since the run
+        equivalent = load_equivalent()
+        for key, entry in results["modules"].items():
+            apply_equivalent(entry, equivalent.get(key, {}))
+        target.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
+    after_path = OUT / "results.json"
+    after = json.loads(after_path.read_text()) if after_path.exists() else {}
     before_path = OUT / "before.json"
     before = json.loads(before_path.read_text())["modules"] if before_path.exists() else {}
     write_report(after or {"modules": {}}, before)
