@@ -2,10 +2,17 @@
 
 from gymnasium.envs.registration import register, registry
 
-from smile_sb3.envs.four_room import FOUR_ROOM_10X10, FOUR_ROOM_13X13, FourRoomEnv
+from smile_sb3.envs.four_room import FOUR_ROOM_10X10, FOUR_ROOM_13X13, NINE_ROOM_22X22, FourRoomEnv
 from smile_sb3.envs.playworld import PlayworldEnv
 
-__all__ = ["FOUR_ROOM_10X10", "FOUR_ROOM_13X13", "FourRoomEnv", "PlayworldEnv", "register_envs"]
+__all__ = [
+    "FOUR_ROOM_10X10",
+    "FOUR_ROOM_13X13",
+    "NINE_ROOM_22X22",
+    "FourRoomEnv",
+    "PlayworldEnv",
+    "register_envs",
+]
 
 
 def register_envs() -> None:

@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-__all__ = ["FOUR_ROOM_10X10", "FOUR_ROOM_13X13", "FourRoomEnv"]
+__all__ = ["FOUR_ROOM_10X10", "FOUR_ROOM_13X13", "NINE_ROOM_22X22", "FourRoomEnv"]
 
 FOUR_ROOM_13X13 = """\
 wwwwwwwwwwwww
@@ -41,7 +41,35 @@ w    w     w
 w    w     w
 wwwwwwwwwwww"""
 
-_MAPS = {"13x13": FOUR_ROOM_13X13, "10x10": FOUR_ROOM_10X10}
+# Ours (issue 23's hard-exploration benchmark, not from the paper): nine 6x6 rooms in a 3x3
+# grid, joined by ten one-cell doors (two of the twelve walls between neighbouring rooms are
+# closed), 334 free cells; start top-left (1, 1), the far goal of the benchmark bottom-right
+# (20, 20), state 333.
+NINE_ROOM_22X22 = """\
+wwwwwwwwwwwwwwwwwwwwww
+w      w      w      w
+w      w      w      w
+w             w      w
+w      w      w      w
+w      w             w
+w      w      w      w
+ww wwwwwwwwwwwwwww www
+w      w      w      w
+w      w      w      w
+w             w      w
+w      w      w      w
+w      w      w      w
+w      w      w      w
+wwww wwwww wwwww wwwww
+w      w      w      w
+w      w      w      w
+w             w      w
+w      w      w      w
+w      w             w
+w      w      w      w
+wwwwwwwwwwwwwwwwwwwwww"""
+
+_MAPS = {"13x13": FOUR_ROOM_13X13, "10x10": FOUR_ROOM_10X10, "nine_room": NINE_ROOM_22X22}
 # down, right, up, left (the paper's order)
 _MOVES = ((1, 0), (0, 1), (-1, 0), (0, -1))
 _COLORS = {
@@ -98,8 +126,10 @@ class FourRoomEnv(gym.Env[np.int64, np.int64]):
     unknown); the row-major state numbering.
 
     Args:
-        map: ``"13x13"`` (default), ``"10x10"``, or an ASCII map: ``w`` (or ``#``) for walls,
-            space (or ``.``) for free cells, optional ``S`` start and ``G`` goal cells.
+        map: ``"13x13"`` (default), ``"10x10"``, ``"nine_room"`` (ours: nine 6x6 rooms and ten
+            doors, 334 free cells, :data:`NINE_ROOM_22X22`), or an ASCII map: ``w`` (or ``#``)
+            for walls, space (or ``.``) for free cells, optional ``S`` start and ``G`` goal
+            cells.
         failure_prob: probability that an action fails, in ``[0, 1]``.
         goal: goal state id or ``(row, col)``, or ``None``.
         start: start state id or ``(row, col)``; default the upper-left free cell (or ``S``).
@@ -123,7 +153,9 @@ class FourRoomEnv(gym.Env[np.int64, np.int64]):
         render_mode: str | None = None,
     ) -> None:
         if not isinstance(map, str):
-            raise TypeError(f"map must be '13x13', '10x10' or an ASCII map string, got {map!r}")
+            raise TypeError(
+                f"map must be '13x13', '10x10', 'nine_room' or an ASCII map string, got {map!r}"
+            )
         text = _MAPS.get(map, map)
         if isinstance(failure_prob, bool) or not isinstance(failure_prob, (int, float)):
             raise TypeError(f"failure_prob must be a float in [0, 1], got {failure_prob!r}")

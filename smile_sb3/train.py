@@ -15,6 +15,9 @@ Algorithms (``--algo``):
 The option-learning flags (``--interrupt``, ``--intra-option``, ``--tie-break``) set the
 constructor arguments ``interrupt``, ``intra_option`` and ``tie_break`` of the learners that
 have them (see :data:`LEARNER_FLAGS`); a flag an algorithm does not have is an error.
+SMDPDQN's ``--interrupt-margin``, ``--interrupt-start``, ``--intra-option-values`` and
+``--exploration-option-prob`` set ``interrupt_margin``, ``interrupt_start``,
+``intra_option_values`` and ``exploration_option_prob`` (``--algo smdp-dqn`` only).
 
 The env is ``OptionsWrapper(Monitor(gym.make(ENV)), options, gamma)`` (primitives only without
 ``--options``), so ``Discrete`` / ``MultiDiscrete`` observations reach the networks one-hot
@@ -56,7 +59,14 @@ ALGOS = ("smdp-dqn", "dqn", "ppo", "q")
 
 LEARNER_FLAGS: dict[str, tuple[str, ...]] = {
     "q": ("interrupt", "intra_option", "tie_break"),
-    "smdp-dqn": ("interrupt", "intra_option"),
+    "smdp-dqn": (
+        "interrupt",
+        "intra_option",
+        "interrupt_margin",
+        "interrupt_start",
+        "intra_option_values",
+        "exploration_option_prob",
+    ),
     "dqn": (),
     "ppo": (),
 }
@@ -360,7 +370,7 @@ def _check_hyperparams(algo: str, hyperparams: dict[str, Any]) -> None:
 def _evaluate(model: Any, env: Any, episodes: int, seed: int | None, masked: bool) -> list[float]:
     """Greedy episodes (masked with options); the innermost Monitor gives the returns."""
     returns: list[float] = []
-    if getattr(model, "interrupt", False) and hasattr(model, "interrupt_hook"):
+    if getattr(model, "interrupt_active", False) and hasattr(model, "interrupt_hook"):
         env.set_interrupt(model.interrupt_hook())  # SMDPDQN: its network interrupts here too
     obs, _ = env.reset(seed=None if seed is None else seed + 1_000_003)
     masks = env.get_wrapper_attr("action_masks") if masked else None
@@ -402,6 +412,10 @@ def train(
     interrupt: bool | None = None,
     intra_option: bool | None = None,
     tie_break: str | None = None,
+    interrupt_margin: float | None = None,
+    interrupt_start: int | str | None = None,
+    intra_option_values: bool | None = None,
+    exploration_option_prob: float | None = None,
 ) -> TrainResult:
     """Train ``algo`` on ``env_id`` (optionally over options); what ``smile-sb3 train`` runs.
 
@@ -423,6 +437,11 @@ def train(
         interrupt: ``interrupt`` of ``q`` and ``smdp-dqn`` (``None``: the learner's default).
         intra_option: ``intra_option`` of ``q`` and ``smdp-dqn`` (``None``: the default).
         tie_break: ``tie_break`` of ``q``, one of :data:`TIE_BREAKS` (``None``: the default).
+        interrupt_margin: ``interrupt_margin`` of ``smdp-dqn`` (``None``: the default).
+        interrupt_start: ``interrupt_start`` of ``smdp-dqn`` (``None``: the default).
+        intra_option_values: ``intra_option_values`` of ``smdp-dqn`` (``None``: the default).
+        exploration_option_prob: ``exploration_option_prob`` of ``smdp-dqn`` (``None``: the
+            default, uniform over the available actions).
 
     Returns:
         A :class:`TrainResult`.
@@ -456,7 +475,15 @@ def train(
             "--device, --verbose), not in the hyperparameters"
         )
     hyperparams = dict(hyperparams or {})
-    flags = {"interrupt": interrupt, "intra_option": intra_option, "tie_break": tie_break}
+    flags = {
+        "interrupt": interrupt,
+        "intra_option": intra_option,
+        "tie_break": tie_break,
+        "interrupt_margin": interrupt_margin,
+        "interrupt_start": interrupt_start,
+        "intra_option_values": intra_option_values,
+        "exploration_option_prob": exploration_option_prob,
+    }
     _learner_flags(algo, flags, hyperparams)
     _check_hyperparams(algo, hyperparams)
     env, opts = make_train_env(env_id, options, gamma, env_kwargs)
@@ -616,10 +643,46 @@ def add_cli(subparsers: Any) -> None:
         help="greedy ties: uniform (random), primitives first, or the lowest action id "
         "(--algo q; default: the learner's)",
     )
+    p.add_argument(
+        "--interrupt-margin",
+        type=float,
+        default=None,
+        metavar="ETA",
+        help="deliberation cost: interrupt only where max_a Q(s, a) - Q(s, o) > ETA "
+        "(--algo smdp-dqn; default: the learner's)",
+    )
+    p.add_argument(
+        "--interrupt-start",
+        type=_interrupt_start,
+        default=None,
+        metavar="WHEN",
+        help="when interruption starts: learning_starts, target_update or a decision count "
+        "(--algo smdp-dqn; default: the learner's)",
+    )
+    p.add_argument(
+        "--intra-option-values",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="learn option values from the primitive steps of consistent options "
+        "(--algo smdp-dqn; needs intra-option; default: the learner's)",
+    )
+    p.add_argument(
+        "--exploration-option-prob",
+        type=float,
+        default=None,
+        metavar="P",
+        help="probability that an exploratory action is an option where options and "
+        "primitives are available (--algo smdp-dqn; default: uniform over the actions)",
+    )
     p.add_argument("--device", default="auto", help="torch device (default auto)")
     p.add_argument("--verbose", type=_nonneg_int, default=0, help="SB3 verbosity (default 0)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_run_train)
+
+
+def _interrupt_start(text: str) -> int | str:
+    """``--interrupt-start``: a decision count or a name (checked by SMDPDQN)."""
+    return int(text) if text.strip().lstrip("-").isdigit() else text
 
 
 def _run_train(args: argparse.Namespace) -> int:
@@ -649,6 +712,10 @@ def _run_train(args: argparse.Namespace) -> int:
         interrupt=args.interrupt,
         intra_option=args.intra_option,
         tie_break=args.tie_break,
+        interrupt_margin=args.interrupt_margin,
+        interrupt_start=args.interrupt_start,
+        intra_option_values=args.intra_option_values,
+        exploration_option_prob=args.exploration_option_prob,
     )
     print(
         f"{args.algo} on {args.env}: {result.decisions} decisions, {result.primitive_steps} "

@@ -150,3 +150,31 @@ def test_zoo_accepts_interrupt_and_intra_option(options_file: Path, tmp_path: Pa
     assert model.interrupt is True and model.intra_option is True
     env, _ = make_train_env(ENV, str(options_file))
     assert model.action_space == env.action_space
+
+
+def test_smdp_dqn_issue23_flags_reach_the_model_and_its_file(
+    options_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = [*BASE, "--algo", "smdp-dqn", "--options", str(options_file)]
+    args += ["--interrupt-margin", "0.05", "--interrupt-start", "target_update"]
+    args += ["--intra-option-values", "--exploration-option-prob", "0.3"]
+    args += ["--hyperparams", "learning_starts=40"]
+    rc = main([*args, "--save", str(tmp_path / "model")])
+    assert rc == 0, capsys.readouterr().err
+    model = SMDPDQN.load(tmp_path / "model.zip", device="cpu")
+    assert model.interrupt_margin == 0.05 and model.interrupt_start == "target_update"
+    assert model.intra_option_values is True and model.exploration_option_prob == 0.3
+    counted = train(
+        "smdp-dqn", ENV, 60, options=str(options_file), interrupt_start=25,
+        hyperparams={"learning_starts": 20},
+    )
+    assert counted.model.interrupt_start == 25
+
+
+def test_smdp_dqn_issue23_flags_refused_elsewhere_and_bad_values(options_file: Path) -> None:
+    with pytest.raises(Exception, match="--interrupt-margin"):
+        train("dqn", ENV, 10, interrupt_margin=0.1)
+    with pytest.raises(ValueError, match="interrupt_start"):
+        train("smdp-dqn", ENV, 10, options=str(options_file), interrupt_start="later")
+    with pytest.raises(ValueError, match="exploration_option_prob"):
+        train("smdp-dqn", ENV, 10, options=str(options_file), exploration_option_prob=2.0)

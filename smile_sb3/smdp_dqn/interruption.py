@@ -4,8 +4,10 @@
 :class:`~smile_sb3.wrappers.OptionsWrapper` that :class:`~smile_sb3.smdp_dqn.SMDPDQN` installs
 with ``interrupt=True``. After a primitive step of a running top-level option ``o`` that did
 not end the episode, reach the cap or terminate ``o``, it stops ``o`` in the state ``s`` reached
-when ``s`` is outside ``o``'s initiation set, or when ``Q(s, o) < max_{a available at s}
-Q(s, a)`` (ties do not interrupt).
+when ``s`` is outside ``o``'s initiation set, or when
+``max_{a available at s} Q(s, a) - Q(s, o) > margin`` (the deliberation cost ``eta`` of
+Harb, Bacon, Klissarov and Precup 2018, "When waiting is not an option"; with the default
+``margin=0`` this is ``Q(s, o) < max_a Q(s, a)``, section 5's rule, ties not interrupting).
 
 The hook holds its own CPU copy of a Q-network. It pickles (for ``SubprocVecEnv`` workers) as
 NumPy arrays of the weights, plus, while ``send_network`` is True, the bytes of ``torch.save``
@@ -36,7 +38,7 @@ _RECEIVED: dict[str, nn.Module] = {}
 
 class QNetworkInterrupt:
     """``interrupt`` hook: stop option ``o`` at ``s`` iff ``s`` is outside its initiation set or
-    ``Q(s, o) < max_{a in A(s)} Q(s, a)``.
+    ``max_{a in A(s)} Q(s, a) - Q(s, o) > margin``.
 
     Args:
         q_net: an SB3 Q-network (``model.q_net``); a CPU copy of it is taken (``copy=True``) or
@@ -45,6 +47,12 @@ class QNetworkInterrupt:
         n_primitive: the number of primitive actions (option ``j`` is action
             ``n_primitive + j``).
         copy: copy the network to the CPU (default) instead of using it as it is.
+        margin: the deliberation cost ``eta >= 0``: interrupt only where another available
+            action is worth more than ``margin`` above the running option (0: any amount).
+
+    Raises:
+        TypeError: ``q_net`` is not an SB3 Q-network, or ``margin`` is not a real number.
+        ValueError: ``n_primitive < 1``, or ``margin`` is negative or not finite.
 
     Example:
         >>> import gymnasium as gym, numpy as np
@@ -63,13 +71,16 @@ class QNetworkInterrupt:
         True
     """
 
-    def __init__(self, q_net: nn.Module, n_primitive: int, copy: bool = True) -> None:
+    def __init__(
+        self, q_net: nn.Module, n_primitive: int, copy: bool = True, margin: float = 0.0
+    ) -> None:
         if not isinstance(q_net, nn.Module) or not hasattr(q_net, "obs_to_tensor"):
             raise TypeError(
                 f"q_net must be an SB3 Q-network (model.q_net), got {type(q_net).__name__}"
             )
         if isinstance(n_primitive, bool) or int(n_primitive) < 1:
             raise ValueError(f"n_primitive must be a positive int, got {n_primitive!r}")
+        self.margin = check_margin(margin, "margin")
         self.q_net: Any = _cpu_copy(q_net) if copy else q_net
         self.n_primitive = int(n_primitive)
         self.wrapper: Any = None
@@ -103,11 +114,16 @@ class QNetworkInterrupt:
         if not mask[a]:
             return True  # outside the initiation set: never valued there
         q = self.q_values(obs)
-        return bool(q[a] < q[mask].max())
+        return bool(q[mask].max() - q[a] > self.margin)
 
     def __getstate__(self) -> dict[str, Any]:
         weights = {k: v.detach().cpu().numpy().copy() for k, v in self.q_net.state_dict().items()}
-        state = {"n_primitive": self.n_primitive, "token": self.token, "weights": weights}
+        state = {
+            "n_primitive": self.n_primitive,
+            "token": self.token,
+            "weights": weights,
+            "margin": self.margin,
+        }
         if self.send_network:
             buf = io.BytesIO()
             th.save(self.q_net, buf)
@@ -131,9 +147,23 @@ class QNetworkInterrupt:
         net.load_state_dict({k: th.from_numpy(v) for k, v in state["weights"].items()})
         self.q_net = net
         self.n_primitive = int(state["n_primitive"])
+        self.margin = float(state.get("margin", 0.0))
         self.token = token
         self.send_network = True
         self.wrapper = None
+
+
+def check_margin(margin: Any, name: str) -> float:
+    """``margin`` as a float ``>= 0``; TypeError / ValueError naming ``name`` otherwise."""
+    if isinstance(margin, bool) or not isinstance(margin, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be a real number >= 0, got {margin!r}")
+    value = float(margin)
+    if not np.isfinite(value) or value < 0:
+        raise ValueError(
+            f"{name} must be a finite number >= 0 (the deliberation cost eta in Q-value units), "
+            f"got {margin!r}"
+        )
+    return value
 
 
 def _cpu_copy(q_net: nn.Module) -> nn.Module:

@@ -34,7 +34,7 @@ from smile_sb3.smdp_dqn.buffers import (
     SMDPReplayBufferSamples,
     _validate_smdp_args,
 )
-from smile_sb3.smdp_dqn.interruption import QNetworkInterrupt
+from smile_sb3.smdp_dqn.interruption import QNetworkInterrupt, check_margin
 from smile_sb3.smdp_dqn.policies import (
     CnnPolicy,
     MaskableDQNPolicy,
@@ -44,7 +44,26 @@ from smile_sb3.smdp_dqn.policies import (
     as_mask_array,
 )
 
-__all__ = ["ENV_ACTION_MASK_INFO_KEY", "SMDPDQN"]
+__all__ = [
+    "DEFAULT_EXPLORATION_OPTION_PROB",
+    "DEFAULT_INTERRUPT_MARGIN",
+    "DEFAULT_INTERRUPT_START",
+    "DEFAULT_INTRA_OPTION_VALUES",
+    "ENV_ACTION_MASK_INFO_KEY",
+    "INTERRUPT_STARTS",
+    "SMDPDQN",
+]
+
+INTERRUPT_STARTS = ("learning_starts", "target_update")
+"""The named values of ``interrupt_start`` (an int, a decision count, is the other form)."""
+DEFAULT_INTERRUPT_MARGIN = 0.0
+"""Default ``interrupt_margin`` (see the class docstring for how it was chosen)."""
+DEFAULT_INTERRUPT_START: int | str = "learning_starts"
+"""Default ``interrupt_start``."""
+DEFAULT_INTRA_OPTION_VALUES = False
+"""What ``intra_option_values=None`` resolves to where ``intra_option`` is on."""
+DEFAULT_EXPLORATION_OPTION_PROB: float | None = None
+"""Default ``exploration_option_prob`` (None: uniform over the available actions)."""
 
 SelfSMDPDQN = TypeVar("SelfSMDPDQN", bound="SMDPDQN")
 
@@ -102,9 +121,14 @@ class SMDPDQN(DQN):
     (every ``train_freq`` decisions). With a ``DummyVecEnv`` the hooks share one CPU copy,
     updated in place; with a ``SubprocVecEnv`` (or any other VecEnv) the hook is sent to the
     workers again at each sync (the network once, then its weights as NumPy arrays).
-    Interruption starts with the first gradient step: during the ``learning_starts`` warm-up
-    (uniform random decisions, untrained network) options run to their end. The hooks stay
-    installed after :meth:`learn`; :meth:`interrupt_hook` makes one for another env
+    Interruption starts at ``interrupt_start`` (and never before the first gradient step):
+    until then (the ``learning_starts`` warm-up of uniform random decisions, and a network that
+    has not learned anything yet) options run to their end. A fresh network has no ties, so
+    without that, plain interruption stops nearly every option after one step (LEARNERS.md,
+    section 5). ``interrupt_margin`` is the deliberation cost ``eta`` of Harb, Bacon, Klissarov
+    and Precup (2018, "When waiting is not an option"): the option stops only where
+    ``max_a Q(s, a) - Q(s, o) > eta`` (``eta = 0``: section 5's rule, ties not interrupting).
+    The hooks stay installed after :meth:`learn`; :meth:`interrupt_hook` makes one for another env
     (``eval_env.set_interrupt(model.interrupt_hook())``). Needs
     :class:`~smile_sb3.OptionsWrapper` envs whose observations are the network's (no
     observation-changing wrapper above them, no ``VecNormalize(norm_obs=True)``).
@@ -118,6 +142,21 @@ class SMDPDQN(DQN):
     replay buffer then holds one column (``n_envs=1``; each env's transitions in the order
     they were taken, same capacity ``buffer_size``), and ``optimize_memory_usage`` is not
     supported.
+
+    Intra-option values (``intra_option_values=True``, needs ``intra_option``; Sutton, Precup
+    and Singh 1999, section 7, the rule of :class:`~smile_sb3.OptionQLearning`): each primitive
+    step ``(s, a, r, s')`` inside an option also enters the buffer as ``(s, o_j, r, s')`` for
+    every option ``o_j`` that can start in ``s`` and whose policy, resolved at ``s`` through
+    the options it calls, takes ``a``; its target is ``r + gamma U(s', o_j)`` with
+    ``U = Q_target(s', o_j)`` where ``o_j`` goes on in ``s'`` (stored as a next-state mask
+    holding ``o_j`` alone) and ``max_a Q_target(s', a)`` where it terminates or cannot go on.
+    The option's policy is read from its state id (tabular options, e.g. SMILe's).
+
+    Exploration (``exploration_option_prob=p``): an exploratory draw (the warm-up and the
+    epsilon of epsilon-greedy) in a state where primitives and options are both available
+    picks an option with probability ``p`` (uniform among the available options), a primitive
+    otherwise; ``None`` draws uniformly over the available actions (with 4 primitives and 4
+    options that is ``p = 0.5``).
 
     Defaults of ``interrupt`` and ``intra_option``: ``None`` switches both on for an env with
     options (``benchmarks/bench_smdp_dqn.py``, 10 seeds on Four-Room with SMILe's options:
@@ -164,6 +203,16 @@ class SMDPDQN(DQN):
         intra_option: Also learn from the primitive steps inside options (see above). ``None``
             (default): on under the same condition (and without ``optimize_memory_usage``),
             resolved once, when the replay buffer is built (its layout depends on it).
+        interrupt_margin: The deliberation cost ``eta >= 0`` (Q-value units): interrupt only
+            where ``max_a Q(s, a) - Q(s, o) > eta``.
+        interrupt_start: When interruption starts: ``"learning_starts"``, ``"target_update"``
+            (the first target update after the first gradient step) or a decision count; see
+            :attr:`interrupt_start_step`.
+        intra_option_values: Learn option values from the primitive steps of consistent
+            options (see above). ``None``: :data:`DEFAULT_INTRA_OPTION_VALUES` where
+            ``intra_option`` is on, off otherwise.
+        exploration_option_prob: Probability that an exploratory draw picks an option where
+            primitives and options are both available; ``None``: uniform over actions.
         _init_setup_model: Build the networks now (False when loading).
 
     Raises:
@@ -172,7 +221,12 @@ class SMDPDQN(DQN):
             ``optimize_memory_usage``; at :meth:`learn`, if ``interrupt`` or ``intra_option``
             meets an env that cannot support it (no OptionsWrapper, other observations).
         TypeError: If the replay buffer class or the policy class is not an SMDP / maskable
-            one, or ``interrupt`` / ``intra_option`` is not a bool.
+            one, or ``interrupt`` / ``intra_option`` / ``intra_option_values`` is not a bool,
+            or ``interrupt_margin`` / ``interrupt_start`` / ``exploration_option_prob`` has the
+            wrong type.
+        ValueError: ``interrupt_margin < 0``, ``exploration_option_prob`` outside ``[0, 1]``,
+            an unknown ``interrupt_start``, or ``intra_option_values=True`` without
+            ``intra_option``.
 
     Example:
         >>> import gymnasium as gym
@@ -223,9 +277,34 @@ class SMDPDQN(DQN):
         device: th.device | str = "auto",
         interrupt: bool | None = None,
         intra_option: bool | None = None,
+        interrupt_margin: float = DEFAULT_INTERRUPT_MARGIN,
+        interrupt_start: int | str = DEFAULT_INTERRUPT_START,
+        intra_option_values: bool | None = None,
+        exploration_option_prob: float | None = DEFAULT_EXPLORATION_OPTION_PROB,
         _init_setup_model: bool = True,
     ) -> None:
         _validate_smdp_args(gamma, n_steps)
+        self.interrupt_margin = check_margin(interrupt_margin, "interrupt_margin")
+        self.interrupt_start: int | str = _check_interrupt_start(interrupt_start)
+        if intra_option_values is not None and not isinstance(
+            intra_option_values, (bool, np.bool_)
+        ):
+            raise TypeError(
+                f"intra_option_values must be True, False or None (auto), got "
+                f"{intra_option_values!r}"
+            )
+        if intra_option_values and intra_option is False:
+            raise ValueError(
+                "intra_option_values=True learns option values from the primitive steps that "
+                "intra_option=True records, but intra_option=False was given: pass "
+                "intra_option=True (or None) with it, or intra_option_values=False"
+            )
+        self.intra_option_values: bool | None = (
+            None if intra_option_values is None else bool(intra_option_values)
+        )
+        self.exploration_option_prob = _check_probability(
+            exploration_option_prob, "exploration_option_prob"
+        )
         for name, flag in (("interrupt", interrupt), ("intra_option", intra_option)):
             if flag is not None and not isinstance(flag, (bool, np.bool_)):
                 raise TypeError(f"{name} must be True, False or None (auto), got {flag!r}")
@@ -248,6 +327,10 @@ class SMDPDQN(DQN):
         self._interrupt_installed = False
         # Per env: (StateIndexer, availability table) of the OptionsWrapper (intra_option).
         self._intra_tables: dict[int, tuple[Any, np.ndarray]] = {}
+        # Per env: what intra_option_values reads about the options (policies, terminations).
+        self._option_tables: dict[int, Any] = {}
+        # The env's number of primitive actions (None: not asked yet; 0: no OptionsWrapper).
+        self._n_primitive_env: int | None = None
         # Total primitive steps (sum of option_steps), next to SB3's decision count.
         self._primitive_steps = 0
         # Masks of the current observations (self._last_obs); None means "ask the env".
@@ -319,6 +402,14 @@ class SMDPDQN(DQN):
             self.interrupt = self._option_flag_supported("interrupt")
         if self.intra_option is None:
             self.intra_option = self._option_flag_supported("intra_option")
+        if self.intra_option_values is None:
+            self.intra_option_values = bool(self.intra_option) and DEFAULT_INTRA_OPTION_VALUES
+        if self.intra_option_values and not self.intra_option:
+            raise ValueError(
+                "intra_option_values=True needs intra_option=True (it learns from the primitive "
+                "steps that intra_option records), but intra_option resolved to False for this "
+                "env (no OptionsWrapper with options, or optimize_memory_usage=True)"
+            )
         if self.intra_option and self.replay_buffer is None:
             # One column: each env adds a variable number of transitions per decision.
             self.replay_buffer = self.replay_buffer_class(
@@ -358,6 +449,8 @@ class SMDPDQN(DQN):
         self._last_action_masks = None
         self._interrupt_installed = False
         self._intra_tables = {}
+        self._option_tables = {}
+        self._n_primitive_env = None
         # An automatic interrupt follows the new env; intra_option stays as the replay buffer
         # was built (its layout depends on it).
         if self._auto_option_flags[0]:
@@ -380,13 +473,15 @@ class SMDPDQN(DQN):
         self._use_masks = None
         self._last_action_masks = None
         self._intra_tables = {}
+        self._option_tables = {}
+        self._n_primitive_env = None
         if self.interrupt or self.intra_option:
             self._check_option_env()
         if self.intra_option:
             self.env.env_method("set_record_primitives", True)  # type: ignore[union-attr]
         if self.interrupt:
             self._interrupt_installed = False
-            if self._n_updates > 0:  # an already trained network decides from the start
+            if self.interrupt_active:  # an already trained network decides from the start
                 self._sync_interrupt()
         return result
 
@@ -472,7 +567,34 @@ class SMDPDQN(DQN):
                     "env (model.set_env(...) or interrupt_hook(n_primitive=N))"
                 )
             n_primitive = int(self.env.get_attr("n_primitive", indices=[0])[0])
-        return QNetworkInterrupt(self.q_net, n_primitive)
+        return QNetworkInterrupt(self.q_net, n_primitive, margin=self.interrupt_margin)
+
+    @property
+    def interrupt_start_step(self) -> int:
+        """The decision count (``num_timesteps``) from which the network interrupts options.
+
+        ``interrupt_start="learning_starts"``: ``learning_starts`` (the first gradient step
+        comes after it); ``"target_update"``: the first target-network update after the first
+        gradient step, ``target_update_interval * (learning_starts // target_update_interval
+        + 1)``; an int: that decision count.
+        """
+        start = self.interrupt_start
+        if start == "learning_starts":
+            return int(self.learning_starts)
+        if start == "target_update":
+            interval = max(int(self.target_update_interval), 1)
+            return interval * (int(self.learning_starts) // interval + 1)
+        return int(start)
+
+    @property
+    def interrupt_active(self) -> bool:
+        """Whether the network interrupts options now: ``interrupt`` is on, it has had a
+        gradient step and ``num_timesteps >= interrupt_start_step``."""
+        return (
+            bool(self.interrupt)
+            and self._n_updates > 0
+            and self.num_timesteps >= self.interrupt_start_step
+        )
 
     def _sync_interrupt(self) -> None:
         """Install the interrupt hooks in the envs, or push the current weights to them."""
@@ -491,7 +613,10 @@ class SMDPDQN(DQN):
             if not self._interrupt_installed:
                 for i in range(env.num_envs):
                     hook = QNetworkInterrupt(
-                        self._interrupt_hook.q_net, self._interrupt_hook.n_primitive, copy=False
+                        self._interrupt_hook.q_net,
+                        self._interrupt_hook.n_primitive,
+                        copy=False,
+                        margin=self.interrupt_margin,
                     )
                     env.env_method("set_interrupt", hook, indices=[i])
         else:
@@ -534,8 +659,37 @@ class SMDPDQN(DQN):
         return action, action
 
     def _sample_available(self, masks: np.ndarray) -> np.ndarray:
-        """One uniform draw among the True entries of each row of ``masks``."""
-        return np.array([self.action_space.sample(mask=row.astype(np.int8)) for row in masks])
+        """One exploratory draw per row of ``masks``: uniform among its True entries, or, with
+        ``exploration_option_prob=p`` where both primitives and options are available, an
+        option with probability ``p`` (uniform among the available ones), else a primitive."""
+        p = self.exploration_option_prob
+        n_prim = self._env_n_primitive() if p is not None else 0
+        space = self.action_space
+        if p is None or n_prim <= 0 or n_prim >= masks.shape[-1]:
+            return np.array([space.sample(mask=row.astype(np.int8)) for row in masks])
+        draws = []
+        for row in masks:
+            row = row.astype(np.int8)
+            prim, opt = row[:n_prim].any(), row[n_prim:].any()
+            if prim and opt:
+                group = row.copy()
+                if space.np_random.random() < p:
+                    group[:n_prim] = 0
+                else:
+                    group[n_prim:] = 0
+                row = group
+            draws.append(space.sample(mask=row))
+        return np.array(draws)
+
+    def _env_n_primitive(self) -> int:
+        """The env's ``n_primitive`` (0 for an env that is not OptionsWrapper envs)."""
+        if self._n_primitive_env is None:
+            env = self.env
+            if env is None or not env.has_attr("n_primitive"):
+                self._n_primitive_env = 0
+            else:
+                self._n_primitive_env = int(env.get_attr("n_primitive", indices=[0])[0])
+        return self._n_primitive_env
 
     def _store_transition(
         self,
@@ -638,6 +792,7 @@ class SMDPDQN(DQN):
             )
         last = len(steps) - 1
         prev_obs = obs
+        tables = self._intra_option_tables(env_index) if self.intra_option_values else None
         for t, step in enumerate(steps):
             if t < last:
                 next_single, next_mask = self._intra_state(env_index, int(step.next_state))
@@ -652,15 +807,68 @@ class SMDPDQN(DQN):
                     if key in info
                 }
                 step_done = done
+            reward_t = np.array([float(step.reward)], dtype=np.float32)
+            done_t = np.array([step_done])
             replay_buffer.add(
                 prev_obs,  # type: ignore[arg-type]
                 step_next,  # type: ignore[arg-type]
                 np.array([[int(step.action)]]),
-                np.array([float(step.reward)], dtype=np.float32),
-                np.array([step_done]),
+                reward_t,
+                done_t,
                 [step_info],
             )
+            if tables is not None:
+                for j, option_info in self._consistent_options(tables, step, step_info):
+                    replay_buffer.add(
+                        prev_obs,  # type: ignore[arg-type]
+                        step_next,  # type: ignore[arg-type]
+                        np.array([[tables.n_prim + j]]),
+                        reward_t,
+                        done_t,
+                        [option_info],
+                    )
             prev_obs = step_next
+
+    def _intra_option_tables(self, env_index: int) -> Any:
+        """The options of env ``env_index`` as the tabular learner reads them (cached)."""
+        tables = self._option_tables.get(env_index)
+        if tables is None:
+            from smile_sb3.tabular import _OptionTables  # the tabular learner's own rule
+
+            env = self.env
+            assert env is not None
+            options = env.get_attr("options", indices=[env_index])[0]
+            n_prim = int(env.get_attr("n_primitive", indices=[env_index])[0])
+            tables = self._option_tables[env_index] = _OptionTables(options, n_prim)
+        return tables
+
+    def _consistent_options(
+        self, tables: Any, step: Any, step_info: dict[str, Any]
+    ) -> list[tuple[int, dict[str, Any]]]:
+        """Intra-option transitions of one primitive step ``(s, a, r, s')`` (section 7).
+
+        For every option ``j`` that can start in ``s`` and whose policy, resolved from scratch at
+        ``s`` through the options it calls, takes ``a`` there: the transition ``(s, o_j, r,
+        s')`` with ``discount gamma`` and the bootstrap ``U(s', o_j)``: ``Q(s', o_j)`` where
+        ``o_j`` goes on in ``s'`` (the next mask is ``o_j`` alone, so the target's masked max
+        is ``Q_target(s', o_j)``), ``max_a Q(s', a)`` where it terminates or cannot go on (the
+        step's own next mask). Returns ``(j, info)`` pairs in option order.
+        """
+        s, a, s2 = int(step.state), int(step.action), int(step.next_state)
+        matching = tables.match(s)[a]
+        if not matching:
+            return []
+        stops = tables.stops(s2)
+        n_actions = int(self.action_space.n)  # type: ignore[attr-defined]
+        out = []
+        for j in matching:
+            option_info = dict(step_info)
+            if not stops[j]:
+                only = np.zeros(n_actions, dtype=bool)
+                only[tables.n_prim + j] = True
+                option_info[NEXT_ACTION_MASK_INFO_KEY] = only
+            out.append((int(j), option_info))
+        return out
 
     # ------------------------------------------------------------- learning
 
@@ -688,7 +896,7 @@ class SMDPDQN(DQN):
         # DQN.train, with the target from _compute_target_q_values (masked max); then the
         # interrupt hooks get the new weights.
         self._train_steps(gradient_steps, batch_size)
-        if self.interrupt:
+        if self.interrupt_active:
             self._sync_interrupt()
 
     def _train_steps(self, gradient_steps: int, batch_size: int) -> None:
@@ -800,7 +1008,39 @@ class SMDPDQN(DQN):
             "_interrupt_hook",
             "_interrupt_installed",
             "_intra_tables",
+            "_option_tables",
+            "_n_primitive_env",
         ]
+
+
+def _check_interrupt_start(value: Any) -> int | str:
+    """``interrupt_start``: one of :data:`INTERRUPT_STARTS` or an int >= 0 (a decision count)."""
+    if isinstance(value, str):
+        if value not in INTERRUPT_STARTS:
+            raise ValueError(
+                f"interrupt_start must be one of {list(INTERRUPT_STARTS)} or a decision count "
+                f"(int >= 0), got {value!r}"
+            )
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        raise TypeError(
+            f"interrupt_start must be one of {list(INTERRUPT_STARTS)} or an int >= 0, got {value!r}"
+        )
+    if int(value) < 0:
+        raise ValueError(f"interrupt_start must be >= 0 (a decision count), got {value!r}")
+    return int(value)
+
+
+def _check_probability(value: Any, name: str) -> float | None:
+    """``None`` or a float in ``[0, 1]``; TypeError / ValueError naming ``name`` otherwise."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be a probability in [0, 1] or None, got {value!r}")
+    p = float(value)
+    if not 0.0 <= p <= 1.0:
+        raise ValueError(f"{name} must lie in [0, 1] (or be None), got {value!r}")
+    return p
 
 
 def _row(obs: np.ndarray | dict[str, np.ndarray], i: int) -> np.ndarray | dict[str, np.ndarray]:
