@@ -129,7 +129,7 @@ def _hyperparams(kind: str) -> dict[str, Any]:
 
 def minigrid_far_goal() -> tuple[tuple[int, int], tuple[int, int]]:
     """``(start, goal)`` cells of the MiniGrid world: the free cell farthest from the start."""
-    from smile_sb3.wrappers import make_minigrid
+    from smile_sb3.wrappers.minigrid import make_minigrid
 
     env = make_minigrid("MiniGrid-FourRooms-v0", develop=True)
     env.reset(seed=0)
@@ -152,7 +152,7 @@ def task_env(world: str, cap: int) -> gym.Env[Any, Any]:
     from gymnasium.wrappers import TimeLimit
 
     if world == "minigrid":
-        from smile_sb3.wrappers import make_minigrid
+        from smile_sb3.wrappers.minigrid import make_minigrid
 
         _, goal = minigrid_far_goal()
         return make_minigrid("MiniGrid-FourRooms-v0", goal=goal, max_steps=cap)
@@ -170,7 +170,7 @@ def development_env(world: str) -> gym.Env[Any, Any]:
     from gymnasium.wrappers import TimeLimit
 
     if world == "minigrid":
-        from smile_sb3.wrappers import make_minigrid
+        from smile_sb3.wrappers.minigrid import make_minigrid
 
         return make_minigrid("MiniGrid-FourRooms-v0", develop=True)
     from smile_sb3.envs import FourRoomEnv
@@ -477,16 +477,26 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--budget", type=int, default=None, help="override every world's budget")
     p.add_argument("--eval-every", type=int, default=None, help="override every world's")
     p.add_argument("--eval-episodes", type=int, default=None)
+    p.add_argument("--skills", type=int, default=Config.skills, help="SMILe skills per world")
+    p.add_argument("--dev-seed", type=int, default=Config.dev_seed, help="development seed")
     p.add_argument("--tensorboard", default=None, metavar="DIR", help="TensorBoard folder")
     p.add_argument("--out", default=str(ROOT / "benchmarks/results/sb3"), help="results folder")
     p.add_argument("--work", default=str(ROOT / "runs/bench_sb3"), help="options cache folder")
     args = p.parse_args(argv)
-    cfg = Config(variants=dict(args.variant))
+    cfg = Config(variants=dict(args.variant), skills=args.skills, dev_seed=args.dev_seed)
     for m in args.methods:
         base, _, var = m.partition(":")
         if base not in METHODS or (var and (base != "smdp_dqn" or var not in cfg.variants)):
             p.error(f"unknown method {m!r}: {list(METHODS)} or smdp_dqn:<a --variant name>")
     cfg.methods = list(args.methods)
+    if "smdp_ppo" in cfg.methods:
+        import importlib.util
+
+        if importlib.util.find_spec("smile_sb3.smdp_ppo") is None:
+            p.error(
+                "method smdp_ppo needs smile_sb3.smdp_ppo (issue 23, part 1), which this "
+                "checkout lacks: leave it out of --methods"
+            )
     cfg.worlds = {w: c for w, c in cfg.worlds.items() if w in args.worlds}
     for c in cfg.worlds.values():
         if args.seeds is not None:
@@ -509,9 +519,14 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                 f"{dev[world]['development_primitive_steps']:,} primitive steps",
                 flush=True,
             )
+    # Seed-major order: a benchmark cut short has the first seeds of every world and method.
     jobs, rows = [], []
-    for world, wcfg in cfg.worlds.items():
-        for seed in wcfg.seeds:
+    n_seeds = max(len(c.seeds) for c in cfg.worlds.values())
+    for i in range(n_seeds):
+        for world, wcfg in cfg.worlds.items():
+            if i >= len(wcfg.seeds):
+                continue
+            seed = wcfg.seeds[i]
             for method in cfg.methods:
                 f = out / "runs" / world / f"{method}_s{seed}.json"
                 if f.exists():
@@ -520,7 +535,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                 opt = dev[world]["path"] if method.partition(":")[0] in OPTION_METHODS else None
                 jobs.append((world, method, seed, cfg, opt, args.tensorboard, str(f)))
     print(f"{len(rows)} runs already done, {len(jobs)} to run", flush=True)
-    if jobs:
+    if jobs and args.jobs <= 1:  # in this process (tests, debugging)
+        for job in jobs:
+            r = run_one(job)
+            print(json.dumps(r), flush=True)
+            rows.append(r)
+    elif jobs:
         with get_context("spawn").Pool(max(1, args.jobs), maxtasksperchild=1) as pool:
             for r in pool.imap_unordered(run_one, jobs):
                 print(json.dumps(r), flush=True)

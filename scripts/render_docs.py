@@ -740,6 +740,50 @@ def minigrid_ratio(res: dict[str, Any]) -> str:
     return f"{res['speed']['adapter_over_minigrid']:.1f}x"
 
 
+# --- SB3 hard-exploration benchmark (issue 23) ---------------------------------------------------
+_SB3_WORLDS = {
+    "four_room": "Four-Room 13x13",
+    "nine_room": "nine rooms 22x22",
+    "minigrid": "MiniGrid FourRooms",
+}
+
+
+@renderer("sb3.table", "sb3/results.json")
+def sb3_table(res: dict[str, Any]) -> str:
+    """bench_sb3.py: primitive steps to 90% greedy success, mean [95% CI], per world and method."""
+    rows = []
+    for world, ws in res["summary"].items():
+        pairs = {p["options"]: p for p in ws["pairs"]}
+        cost = (ws.get("development") or {}).get("development_primitive_steps")
+        for method, m in ws["methods"].items():
+            p = pairs.get(method)
+            ratio = f"{p['ratio']:.2f}x {p['plain']}" if p else ""
+            pay = ""
+            if p:
+                pay = f"{p['tasks_to_pay_off']:,.0f}" if p["tasks_to_pay_off"] else "never"
+            rows.append(
+                [
+                    _SB3_WORLDS.get(world, world),
+                    method,
+                    f"{m['reached']}/{m['n']}",
+                    f"{m['mean']:,.0f} [{m['ci'][0]:,.0f}, {m['ci'][1]:,.0f}]",
+                    ratio,
+                    f"{cost:,}" if p and cost else "",
+                    pay,
+                ]
+            )
+    header = [
+        "World",
+        "Method",
+        "reached",
+        "primitive steps to 90% [95% CI]",
+        "vs plain twin",
+        "skills' cost",
+        "tasks to pay off",
+    ]
+    return _table(header, rows)
+
+
 # --- command line --------------------------------------------------------------------------------
 def _check_all(root: Path, results: Path) -> list[Mismatch]:
     bad: list[Mismatch] = []
