@@ -199,7 +199,10 @@ def test_without_intra_option_values_only_primitives_and_the_decision() -> None:
 
 
 def test_intra_option_values_default_and_plain_env() -> None:
-    assert model_on(chain()).intra_option_values is False
+    from smile_sb3.smdp_dqn.smdp_dqn import DEFAULT_INTRA_OPTION_VALUES
+
+    assert model_on(chain()).intra_option_values is DEFAULT_INTRA_OPTION_VALUES
+    assert model_on(chain(), intra_option=False).intra_option_values is False
     plain = model_on(ChainEnv(), intra_option_values=None)
     assert plain.intra_option is False and plain.intra_option_values is False
     with pytest.raises(ValueError, match="intra_option_values=True needs intra_option"):

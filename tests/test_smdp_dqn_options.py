@@ -219,7 +219,11 @@ def stored_rows(model: SMDPDQN) -> dict[str, np.ndarray]:
 
 @pytest.mark.parametrize("vec_env_cls", [SubprocVecEnv, DummyVecEnv])
 def test_training_interrupts_and_never_violates_masks(vec_env_cls: type) -> None:
-    model, stops = train_frozen_lake(vec_env_cls, interrupt=True, intra_option=True)
+    # intra_option_values=False: the layout of intra_option alone (the option rows that
+    # intra_option_values adds bootstrap with the option alone: see test_smdp_dqn_deliberation)
+    model, stops = train_frozen_lake(
+        vec_env_cls, interrupt=True, intra_option=True, intra_option_values=False
+    )
     assert model.num_timesteps == 300 and stops.stops["interrupt"] > 0
     table = OptionsWrapper(frozen_lake(), frozen_lake_options()).mask_table()
     assert table is not None
@@ -253,7 +257,11 @@ def test_intra_option_buffer_rows_on_a_scripted_chain(monkeypatch: pytest.Monkey
     # Episode 1: the option from 0 runs to its subgoal 4 (k=4), then "right" ends at 5.
     # Episode 2: "left" four times at 0, then the option from 0, truncated at step 7 in 3.
     env = chain_env(max_steps=7)
-    model = linear_model(env, intra_option=True, learning_starts=100, train_freq=1)
+    # intra_option_values=False: intra_option's rows alone (the option rows it adds are tested
+    # in test_smdp_dqn_deliberation)
+    model = linear_model(
+        env, intra_option=True, intra_option_values=False, learning_starts=100, train_freq=1
+    )
     script = iter([2, 1, 0, 0, 0, 0, 2])
 
     def scripted(*args: Any, **kwargs: Any) -> tuple[np.ndarray, np.ndarray]:

@@ -60,8 +60,10 @@ DEFAULT_INTERRUPT_MARGIN = 0.0
 """Default ``interrupt_margin`` (see the class docstring for how it was chosen)."""
 DEFAULT_INTERRUPT_START: int | str = "learning_starts"
 """Default ``interrupt_start``."""
-DEFAULT_INTRA_OPTION_VALUES = False
-"""What ``intra_option_values=None`` resolves to where ``intra_option`` is on."""
+DEFAULT_INTRA_OPTION_VALUES = True
+"""What ``intra_option_values=None`` resolves to where ``intra_option`` is on (chosen on the
+selection seeds 100, 101 of ``benchmarks/bench_sb3.py``, Four-Room: see
+``benchmarks/sb3.md``)."""
 DEFAULT_EXPLORATION_OPTION_PROB: float | None = None
 """Default ``exploration_option_prob`` (None: uniform over the available actions)."""
 
