@@ -436,6 +436,32 @@ def markdown(summary: dict[str, Any], cfg: Config) -> str:
                 f"| {world} | {method} | {m['reached']}/{m['n']} | {m['mean']:,.0f} "
                 f"[{m['ci'][0]:,.0f}, {m['ci'][1]:,.0f}] | {ratio} | {cost} | {pay} |"
             )
+    lines += [
+        "",
+        "Goals of issue 23 (per world; ratio = mean with options / mean of the plain twin):",
+        "",
+    ]
+    largest = "nine_room"
+    for world, ws in summary.items():
+        for p in ws["pairs"]:
+            if p["options"] == "maskable_ppo":
+                continue  # today's path, for comparison only
+            a, b = ws["methods"][p["options"]], ws["methods"][p["plain"]]
+            target = 0.5 if world == largest else 0.75
+            ok = p["ratio"] <= target and p["ci_upper_below_plain_mean"]
+            verdict = "holds" if ok else "does not hold"
+            line = (
+                f"- {world}, {p['options']} vs {p['plain']}: {p['ratio']:.2f}x (goal <= "
+                f"{target}x with the CI's upper end {a['ci'][1]:,.0f} below {b['mean']:,.0f}): "
+                f"**{verdict}**"
+            )
+            if world == largest:
+                every = a["reached"] == a["n"]
+                line += (
+                    f"; every seed reached: {a['reached']}/{a['n']} "
+                    f"({'holds' if every else 'does not hold'}; plain {b['reached']}/{b['n']})"
+                )
+            lines.append(line)
     budgets = ", ".join(
         f"{w} {c.budget:,} (eval every {c.eval_every:,}, cap {c.eval_cap})"
         for w, c in cfg.worlds.items()
@@ -480,6 +506,11 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--skills", type=int, default=Config.skills, help="SMILe skills per world")
     p.add_argument("--dev-seed", type=int, default=Config.dev_seed, help="development seed")
     p.add_argument("--tensorboard", default=None, metavar="DIR", help="TensorBoard folder")
+    p.add_argument(
+        "--summarize",
+        action="store_true",
+        help="only summarize the run files there are (list the missing runs); run nothing",
+    )
     p.add_argument("--out", default=str(ROOT / "benchmarks/results/sb3"), help="results folder")
     p.add_argument("--work", default=str(ROOT / "runs/bench_sb3"), help="options cache folder")
     args = p.parse_args(argv)
@@ -535,6 +566,11 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                 opt = dev[world]["path"] if method.partition(":")[0] in OPTION_METHODS else None
                 jobs.append((world, method, seed, cfg, opt, args.tensorboard, str(f)))
     print(f"{len(rows)} runs already done, {len(jobs)} to run", flush=True)
+    missing = [f"{j[0]}/{j[1]}_s{j[2]}" for j in jobs] if args.summarize else []
+    if args.summarize:
+        jobs = []
+        if missing:
+            print(f"missing ({len(missing)}): {', '.join(missing)}", flush=True)
     if jobs and args.jobs <= 1:  # in this process (tests, debugging)
         for job in jobs:
             r = run_one(job)
@@ -550,14 +586,18 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     print(text)
     print(f"wall {time.perf_counter() - t0:.0f} s", flush=True)
     meta = {
-        "command": "python benchmarks/bench_sb3.py " + " ".join(argv or sys.argv[1:]),
+        "command": "python benchmarks/bench_sb3.py "
+        + " ".join(a for a in (argv or sys.argv[1:]) if a != "--summarize"),
         "config": asdict(cfg),
         "python": platform.python_version(),
         "machine": platform.machine(),
+        "missing_runs": missing,
     }
     (out / "results.json").write_text(
         json.dumps({"meta": meta, "development": dev, "summary": summary}, indent=1)
     )
+    if missing:
+        text += f"\n\nMissing runs ({len(missing)}, not in the table): {', '.join(missing)}."
     (out / "results.md").write_text(text + "\n")
     return summary
 

@@ -6,6 +6,7 @@ import json
 import shutil
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -52,6 +53,40 @@ def test_tiny_benchmark_writes_resumes_and_summarizes(
     capsys.readouterr()
     bench_sb3.main(argv)  # resumes: nothing left to run
     assert "2 runs already done, 0 to run" in capsys.readouterr().out
+    # the docs' renderer reads the same file: one row per method, the pair's ratio beside it
+    table = _render_docs().sb3_table(saved).splitlines()
+    assert len(table) == 4 and table[2].startswith("| Four-Room 13x13 | dqn | ")
+    ratio = f"{pair['ratio']:.2f}x dqn"
+    assert table[3].startswith("| Four-Room 13x13 | smdp_dqn | ") and ratio in table[3]
+
+
+def test_summarize_lists_the_missing_runs(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "out"
+    run = out / "runs" / "four_room" / "dqn_s0.json"
+    run.parent.mkdir(parents=True)
+    record = {"world": "four_room", "method": "dqn", "seed": 0, "reached": True,
+              "primitive_steps": 1000, "budget": 30_000}
+    run.write_text(json.dumps(record))
+    summary = bench_sb3.main(["--worlds", "four_room", "--methods", "dqn", "--seeds", "0", "1",
+                              "--summarize", "--out", str(out), "--work", str(tmp_path)])
+    assert summary["four_room"]["methods"]["dqn"]["mean"] == 1000.0
+    assert "missing (1): four_room/dqn_s1" in capsys.readouterr().out
+    saved = json.loads((out / "results.json").read_text())
+    assert saved["meta"]["missing_runs"] == ["four_room/dqn_s1"]
+    assert "--summarize" not in saved["meta"]["command"]
+
+
+def _render_docs() -> Any:
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("render_docs", ROOT / "scripts/render_docs.py")
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault("render_docs", module)
+    spec.loader.exec_module(module)
+    return module
 
 
 def test_unknown_method_is_refused() -> None:
