@@ -373,7 +373,7 @@ def run_one(job: tuple[str, str, int, Config, str | None, str | None, str]) -> d
 
 def summarize(rows: list[dict[str, Any]], dev: dict[str, dict[str, Any]], cfg: Config) -> dict:
     """Per world and method: mean [95% bootstrap CI], reached; pairs: ratio and payback."""
-    from smile_sb3.experiments._common import bootstrap_ci
+    from smile_sb3.experiments.stats import bootstrap_ci
 
     out: dict[str, Any] = {}
     for world in cfg.worlds:

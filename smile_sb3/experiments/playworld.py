@@ -360,7 +360,7 @@ def _stage_two_compiled(
 
 
 def _stage_two_engine(cfg: PlayworldConfig, options: OptionSet) -> dict[str, Any]:
-    """Which engine runs stage two (:func:`~smile_sb3.experiments._engine.choose_engine`)."""
+    """Which engine runs stage two (:func:`~smile_sb3.experiments.protocol.choose_engine`)."""
     from smile_sb3.engine import TabularWorld
     from smile_sb3.spaces import StateIndexer
 

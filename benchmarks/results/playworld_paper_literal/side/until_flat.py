@@ -12,7 +12,7 @@ import json
 import sys
 import time
 
-from smile_sb3.experiments._common import task_seed
+from smile_sb3.experiments.runner import task_seed
 from smile_sb3.experiments.playworld import PlayworldConfig, _develop
 
 
