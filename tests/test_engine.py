@@ -691,9 +691,20 @@ def test_four_room_experiment_runs_on_either_engine(tmp_path: Any) -> None:
         e: run(FourRoomConfig(**base, engine=e, out=str(tmp_path / e)))  # type: ignore[arg-type]
         for e in ("compiled", "python")
     }
-    assert res["compiled"]["engine"]["used"] == "compiled"
-    assert res["python"]["engine"] == {"requested": "python", "used": "python", "reason": None}
-    assert res["compiled"]["development"] == res["python"]["development"]  # the same options
+    assert res["compiled"]["engines"]["tasks"]["used"] == "compiled"
+    assert res["python"]["engines"]["tasks"] == {
+        "requested": "python",
+        "used": "python",
+        "reason": None,
+    }
+    # --engine covers development too: each phase ran where the engine says
+    for e in ("compiled", "python"):
+        assert res[e]["engines"]["development"] == {
+            "requested": e,
+            "used": e,
+            "phases": {"acquisition": e, "babbling": e},
+            "reason": None,
+        }
     for r in res.values():
         for m in ("q_learning", "random", "smile"):
             assert np.asarray(r["totals"][m]).shape == (1, 4)

@@ -44,7 +44,8 @@ def test_tables_and_files(tiny_run: tuple[dict, Path]) -> None:
     for label in ("SMILe (Eq. 1-2)", "Betweenness", "Hallways (oracle)", "Q-learning"):
         assert label in table
     assert set(res["four_room"]["10x10"]) == {"recommended", "paper-literal"}
-    assert res["engine"]["10x10"]["used"] == "compiled"  # the default engine ran the tasks
+    assert res["engines"]["tasks"]["10x10"]["used"] == "compiled"  # the default ran the tasks
+    assert res["engines"]["development"]["used"] == "compiled"  # and the development
 
 
 def test_summary_numbers_follow_from_the_totals(tiny_run: tuple[dict, Path]) -> None:

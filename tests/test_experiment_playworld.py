@@ -11,6 +11,7 @@ import pytest
 from smile_sb3.cli import main
 from smile_sb3.envs.playworld import EVENT_NAMES
 from smile_sb3.experiments.playworld import (
+    STAGE_ONE_PYTHON,
     PlayworldConfig,
     _crossover,
     _EventLog,
@@ -227,10 +228,14 @@ def test_task_learner_flags_reach_stage_two_only(
     args[-1] = "compiled"
     assert main(["reproduce", "playworld", *args, "--jobs", "1", "--out", str(tmp_path / "c")]) == 0
     assert compiled == [(True, True, "first")] * 2
-    assert json.loads((tmp_path / "c" / "results.json").read_text())["runs"][0]["engine"] == {
+    engines = json.loads((tmp_path / "c" / "results.json").read_text())["runs"][0]["engines"]
+    assert engines["tasks"] == {"requested": "compiled", "used": "compiled", "reason": None}
+    # stage one stays on the Python path, and results.json says so and why
+    assert engines["development"] == {
         "requested": "compiled",
-        "used": "compiled",
-        "reason": None,
+        "used": "python",
+        "phases": {"acquisition": "python", "babbling": "python"},
+        "reason": STAGE_ONE_PYTHON,
     }
     with pytest.raises(ValueError, match="tie_break"):
         PlayworldConfig(tie_break="x").validate()

@@ -322,6 +322,28 @@ class TabularWorld:
         )
         return new
 
+    def with_start(self, start: Any) -> TabularWorld:
+        """The same dynamics, rewards and observations with another start (a state id or a
+        distribution over the ``n_states`` states), e.g. a uniformly random start.
+
+        Raises:
+            ValueError: ``start`` is not a state id or a distribution of shape ``(n_states,)``.
+
+        Example:
+            >>> import numpy as np
+            >>> w = TabularWorld(np.ones((3, 1, 3)) / 3, [0.0, 0.0, 1.0], [2], 0)
+            >>> w.with_start(np.full(3, 1 / 3)).start_states.tolist(), w.start_states.tolist()
+            ([0, 1, 2], [0])
+        """
+        new = object.__new__(type(self))
+        new.__dict__.update(self.__dict__)
+        new.start = _start_distribution(start, self.n_states)
+        new.start_states = np.flatnonzero(new.start > 0).astype(np.int64)
+        sc = np.cumsum(new.start[new.start_states])
+        sc[-1] = 1.0
+        new.start_cum = sc
+        return new
+
     def with_env_task(self, env: gym.Env[Any, Any]) -> TabularWorld:
         """:meth:`with_task` with the reward and terminal states of ``env``'s description
         (e.g. after ``PlayworldEnv.set_task``); the dynamics are not recomputed."""

@@ -39,7 +39,13 @@ import numpy as np
 from smile_sb3.discovery import SUBGOAL_RULES
 from smile_sb3.envs import FourRoomEnv
 from smile_sb3.experiments import four_room as fr
-from smile_sb3.experiments.protocol import develop, diffusion_of, run_goal_tasks, task_engine
+from smile_sb3.experiments.protocol import (
+    develop,
+    development_engines,
+    diffusion_of,
+    run_goal_tasks,
+    task_engine,
+)
 from smile_sb3.experiments.report import grid_panel, pyplot, save_figure, write_text
 from smile_sb3.experiments.runner import Backend
 from smile_sb3.experiments.settings import (
@@ -405,7 +411,10 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
         "four_room": four,
         "diffusion_time": diffusion,
         "playworld": playworld,
-        "engine": engines,
+        "engines": {
+            "development": development_engines(cfg.engine, devs, "compare"),
+            "tasks": engines,
+        },
     }
     if cfg.figures:
         plot_subgoals(results, out / "subgoals.png")

@@ -26,7 +26,12 @@ Protocol (paper §4.1; `shared/ENVIRONMENTS.md`, "Table 1 protocol"):
    ``engine="compiled"`` (the default) the same learner runs on the compiled engine
    (:mod:`smile_sb3.engine`, the task's ``TabularWorld`` and the options as arrays), in batches
    of tasks per worker process: the same distribution of results, about 50 times faster;
-   ``engine="python"`` runs the reference.
+   ``engine="python"`` runs the reference. The engine covers development too: SMILe's
+   babbling and acquisition and the Random options' acquisition run on the engine
+   (``SMILe(engine="auto")``; with ``acquisition_start="uniform"`` from a uniform-start
+   world) or, with ``engine="python"``, on the wrappers (``SMILe(engine="python")``, the
+   results of before the engine developed); ``results.json``'s ``engines`` says which engine
+   each stage (``development``, ``tasks``) used.
 3. *Report.* Mean and max over goals per development seed; the mean over seeds with a 95%
    bootstrap CI across seeds, the paper's numbers beside them, and the ratios to Q-learning;
    Fig. 3 (subgoal density over ``density_runs`` development runs) and learning curves.
@@ -57,6 +62,7 @@ from smile_sb3.experiments.protocol import (
     develop,
     develop_random,
     develop_smile,
+    development_engines,
     diffusion_of,
     draw_goals,
     goal_world,
@@ -411,7 +417,10 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
     results: dict[str, Any] = {
         "experiment": "four_room_table1",
         "config": cfg.results_config(),
-        "engine": engine,
+        "engines": {
+            "development": development_engines(cfg.engine, dev, "four-room"),
+            "tasks": engine,
+        },
         "goals": goals,
         "development": {
             "smile": [{k: v for k, v in d.items() if k != "options"} for d in smile_dev],
@@ -498,8 +507,9 @@ def _run_cli(args: Any) -> int:
     print(format_table(results), end="")
     t = json.loads((Path(cfg.out) / "timing.json").read_text())
     print(
-        f"\nwall time {t['wall_s']:.1f} s with {t['jobs']} jobs, {results['engine']['used']} "
-        "task learners; "
+        f"\nwall time {t['wall_s']:.1f} s with {t['jobs']} jobs, "
+        f"{results['engines']['development']['used']} development, "
+        f"{results['engines']['tasks']['used']} task learners; "
         f"{t['task_primitive_steps']:,} task primitive steps "
         f"({t['task_primitive_steps_per_s']:,.0f}/s)"
     )

@@ -264,6 +264,15 @@ def _event_counts(events: Sequence[tuple[int, str]]) -> dict[str, int]:
     return counts
 
 
+STAGE_ONE_PYTHON = (
+    "stage one runs on the Python path whatever --engine says: Fig. 5 needs the primitive step "
+    "of every salient event of every babbling phase (the _EventLog wrapper, read by a callback "
+    "after each phase), and the engine's babbling reports event counts only"
+)
+"""Why the Playworld's development (stage one) stays on the Python path (``results.json``'s
+``engines.development.reason``)."""
+
+
 def _develop(cfg: PlayworldConfig, seed: int) -> tuple[SMILe, list[dict[str, Any]], PlayworldEnv]:
     base = PlayworldEnv()
     log = _EventLog(base)
@@ -282,6 +291,7 @@ def _develop(cfg: PlayworldConfig, seed: int) -> tuple[SMILe, list[dict[str, Any
         max_option_steps=cfg.max_option_steps,
         option_termination="learned" if cfg.option_rule == "learned" else "subgoal",
         subgoal_rule=cfg.subgoal_rule,
+        engine="python",  # STAGE_ONE_PYTHON says why
     )
     recorder = _PhaseRecorder(log)
     with warnings.catch_warnings():
@@ -473,7 +483,18 @@ def run_seed(task: tuple[PlayworldConfig, int]) -> dict[str, Any]:
             "episode_lengths": dev_lengths,
         },
         "stage_two": stage2,
-        "engine": engine,
+        "engines": {
+            "development": {
+                "requested": cfg.engine,
+                "used": "python",
+                "phases": {
+                    phase: "python"
+                    for phase in sorted({p for r in agent.records for p in r.engines})
+                },
+                "reason": STAGE_ONE_PYTHON,
+            },
+            "tasks": engine,
+        },
         "_options": options.to_bytes(),
         "_seconds": {"development": t_dev, "stage_two": t_two},
     }
@@ -880,7 +901,7 @@ def run(cfg: PlayworldConfig) -> dict[str, Any]:
                     learner: float(np.mean(r["stage_two"][learner]["success"]))
                     for learner in LEARNERS
                 },
-                "engine": r["engine"],
+                "engines": r["engines"],
             }
             for r in runs
         ],

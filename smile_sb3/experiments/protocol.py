@@ -56,13 +56,16 @@ __all__ = [
     "develop",
     "develop_random",
     "develop_smile",
+    "development_engines",
     "diffusion_of",
     "draw_goals",
     "goal_world",
     "learn_goal",
     "learn_goal_compiled",
+    "phase_engines",
     "run_goal_tasks",
     "task_engine",
+    "uniform_start_world",
 ]
 
 
@@ -150,17 +153,37 @@ def dev_env(cfg: ProtocolSettings, uniform_start: bool = False) -> TimeLimit[Any
     return TimeLimit(env, cfg.dev_episode_steps)
 
 
+def uniform_start_world(cfg: ProtocolSettings) -> Any:
+    """The compiled engine's world of ``dev_env(cfg, uniform_start=True)``: the task-free
+    Four-Room with every episode starting in a uniformly random free cell (as ``_UniformStart``).
+
+    Example:
+        >>> w = uniform_start_world(ProtocolSettings(map="10x10"))
+        >>> len(w.start_states) == w.n_states, float(w.start.min()) == 1 / w.n_states
+        (True, True)
+    """
+    from smile_sb3.engine import TabularWorld
+
+    world = TabularWorld.from_env(FourRoomEnv(cfg.map, cfg.failure_prob))
+    return world.with_start(np.full(world.n_states, 1.0 / world.n_states))
+
+
 def acquire_in_sequence(
     cfg: ProtocolSettings, subgoals: list[int], key: int, dev: int
 ) -> tuple[SMILe, int]:
-    """Learn one option per subgoal with ``SMILe.acquire``, each added before the next."""
+    """Learn one option per subgoal with ``SMILe.acquire``, each added before the next.
+
+    With ``cfg.acquisition_start == "uniform"`` the episodes start in a uniformly random free
+    cell: on the Python path through the ``_UniformStart`` wrapper, on the compiled engine from
+    :func:`uniform_start_world` (the engine does not run an unknown wrapper; it is given the
+    world instead)."""
     from smile_sb3.smile import IterationRecord
 
-    agent = SMILe(
-        dev_env(cfg, uniform_start=cfg.acquisition_start == "uniform"),
-        seed=task_seed(cfg.seed, key, dev),
-        **cfg.smile_arguments(),
-    )
+    kw = cfg.smile_arguments()
+    uniform = cfg.acquisition_start == "uniform"
+    if uniform and kw.get("engine") != "python" and kw.get("world") is None:
+        kw["world"] = uniform_start_world(cfg)
+    agent = SMILe(dev_env(cfg, uniform_start=uniform), seed=task_seed(cfg.seed, key, dev), **kw)
     steps = 0
     for k, sg in enumerate(subgoals):
         rec = IterationRecord(iteration=k, subgoal=int(sg))
@@ -210,10 +233,12 @@ def develop_smile(cfg: ProtocolSettings, dev: int, until_flat: bool = False) -> 
         r.steps.get("babbling_primitive", 0) + r.steps.get("acquisition_primitive", 0)
         for r in agent.records
     )
+    agents = [agent]
     if cfg.acquisition_start == "uniform":  # keep the subgoals, re-learn the options
         again, more = acquire_in_sequence(cfg, options.subgoals, KEY_REACQUIRE, dev)
         options = again.options
         steps += more
+        agents.append(again)
     options = apply_initiation(cfg, options)
     return {
         "dev": dev,
@@ -223,8 +248,78 @@ def develop_smile(cfg: ProtocolSettings, dev: int, until_flat: bool = False) -> 
         "flattened": agent.flattened,
         "primitive_steps": int(steps),
         "repeated_babbling": [r.repeated_babbling for r in agent.records],
+        "engines": phase_engines(agents),
         "options": options.to_bytes().hex(),
     }
+
+
+def phase_engines(agents: Sequence[SMILe]) -> dict[str, Any]:
+    """Where the phases of the SMILe agents of one development run ran: per phase
+    (``babbling``, ``acquisition``) ``"compiled"``, ``"python"`` or ``"mixed"`` (from their
+    records' ``engines``; a phase that never ran is left out), and ``reason``: why a phase ran
+    on the Python path under ``engine="auto"`` (``SMILe.engine_reason``; ``None``: none did).
+
+    Example:
+        >>> from smile_sb3.smile import IterationRecord
+        >>> a = SMILe(FourRoomEnv(), seed=0, engine="python")
+        >>> a.records = [IterationRecord(0, engines={"babbling": "python"})]
+        >>> phase_engines([a])
+        {'babbling': 'python', 'reason': None}
+    """
+    used: dict[str, set[str]] = {}
+    for a in agents:
+        for rec in a.records:
+            for phase, eng in rec.engines.items():
+                used.setdefault(phase, set()).add(eng)
+    out: dict[str, Any] = {
+        phase: next(iter(e)) if len(e) == 1 else "mixed" for phase, e in sorted(used.items())
+    }
+    out["reason"] = next((a.engine_reason for a in agents if a.engine_reason), None)
+    return out
+
+
+def development_engines(
+    requested: str, runs: Iterable[Mapping[str, Any]], label: str | None = None
+) -> dict[str, Any]:
+    """The development stage's engine for ``results.json``: ``requested`` (the experiment's
+    ``engine``), ``used`` (``"compiled"`` or ``"python"`` where every phase of every run in
+    ``runs`` ran there, ``"mixed"`` otherwise), ``phases`` (per phase, the same over the runs)
+    and ``reason`` (the first run's reason for the Python path, ``None``: none).
+
+    Args:
+        requested: ``"compiled"`` or ``"python"``.
+        runs: the records of :func:`develop` (their ``engines``, :func:`phase_engines`).
+        label: the experiment's name: where ``"compiled"`` was requested and a phase ran on
+            the Python path, say so on stderr (as :func:`choose_engine` does for the tasks).
+
+    Example:
+        >>> development_engines("compiled", [{"engines": {"babbling": "compiled",
+        ...     "acquisition": "compiled", "reason": None}}])
+        {'requested': 'compiled', 'used': 'compiled', 'phases': {'acquisition': 'compiled', \
+'babbling': 'compiled'}, 'reason': None}
+    """
+    used: dict[str, set[str]] = {}
+    reason = None
+    for run in runs:
+        for phase, eng in run["engines"].items():
+            if phase == "reason":
+                reason = reason or eng
+            else:
+                used.setdefault(phase, set()).add(eng)
+    phases = {p: next(iter(e)) if len(e) == 1 else "mixed" for p, e in sorted(used.items())}
+    values = set(phases.values())
+    result = {
+        "requested": check_engine(requested),
+        "used": values.pop() if len(values) == 1 else ("mixed" if values else None),
+        "phases": phases,
+        "reason": reason,
+    }
+    if label is not None and requested == "compiled" and result["used"] != "compiled":
+        print(
+            f"{label}: development ran (partly) on the Python path ({result['phases']}): {reason}",
+            file=sys.stderr,
+        )
+    return result
 
 
 def develop_random(cfg: ProtocolSettings, dev: int) -> dict[str, Any]:
@@ -250,6 +345,7 @@ def develop_random(cfg: ProtocolSettings, dev: int) -> dict[str, Any]:
         "flattened": False,
         "primitive_steps": int(steps),
         "repeated_babbling": [],
+        "engines": phase_engines([agent]),
         "options": agent.options.to_bytes().hex(),
     }
 

@@ -63,6 +63,7 @@ __all__ = [
     "check_jobs",
     "dataclass_field_docs",
     "dataclass_from_args",
+    "development_engine_argument",
     "learner_arguments",
     "option_termination_argument",
     "results_config",
@@ -192,6 +193,18 @@ def learner_arguments(cfg: Any, seed: int) -> dict[str, Any]:
     }
 
 
+def development_engine_argument(engine: str) -> str:
+    """The ``engine`` argument of :class:`~smile_sb3.SMILe` for an experiment's ``engine``:
+    ``"auto"`` for ``"compiled"`` (the engine where the env and the phase allow, the Python path
+    otherwise; the records say which ran), ``"python"`` for ``"python"``.
+
+    Example:
+        >>> development_engine_argument("compiled"), development_engine_argument("python")
+        ('auto', 'python')
+    """
+    return "python" if check_engine(engine) == "python" else "auto"
+
+
 def option_termination_argument(option_termination: str, paper_literal: bool) -> str | None:
     """The ``option_termination`` argument of :class:`~smile_sb3.SMILe` for a config's value.
 
@@ -223,9 +236,11 @@ class RunSettings:
     progress: bool = True
     """show progress bars"""
     engine: str = "compiled"
-    """task learners: 'compiled' (the numba engine, smile_sb3.engine; falls back to 'python' with
-    a message if it cannot run them) or 'python' (OptionsWrapper + OptionQLearning, the
-    reference); the same learner, results equal in distribution, not bit for bit"""
+    """development (SMILe's babbling and skill acquisition) and task learners: 'compiled' (the
+    numba engine, smile_sb3.engine; a stage it cannot run falls back to 'python', saying why) or
+    'python' (the wrappers, OptionsWrapper + OptionQLearning: the reference, the results of
+    before the engine developed); the same semantics, results equal in distribution, not bit for
+    bit; results.json's engines says which engine each stage used"""
 
 
 @dataclass
@@ -398,7 +413,9 @@ class ProtocolSettings(
             raise ValueError(f"skills must be < {n_free} (free cells), got {self.skills}")
 
     def smile_arguments(self) -> dict[str, Any]:
-        """Keyword arguments of :class:`~smile_sb3.SMILe` (development and Random options)."""
+        """Keyword arguments of :class:`~smile_sb3.SMILe` (development and Random options);
+        ``engine`` from the config's ``engine`` field (:class:`RunSettings`; ``"compiled"`` for
+        a config without one) through :func:`development_engine_argument`."""
         kw: dict[str, Any] = {
             "babbling_episodes": self.babbling_episodes,
             "acquisition_episodes": self.acquisition_episodes,
@@ -415,6 +432,7 @@ class ProtocolSettings(
             "option_termination": option_termination_argument(
                 self.option_termination, self.paper_literal
             ),
+            "engine": development_engine_argument(getattr(self, "engine", "compiled")),
         }
         kw.update(self.smile_kwargs)
         return kw

@@ -21,7 +21,8 @@ skills and the development seed only (development runs with SMILe's exploration 
 ``development_exploration_rate``, whatever the task learner's), so the configurations that differ
 only in the task learner, epsilon or initiation rule (applied after development) use the same
 option bytes. Identical tasks (Q-learning does not depend on the option factors) run once.
-Tasks run on the compiled engine (falling back to the python reference, saying why).
+Development and tasks run on the compiled engine (falling back to the python reference, saying
+why; ``results.json``'s ``engines`` per phase says which ran each stage).
 
 *Honest selection*: every configuration is run on the *selection* set (goals, development and
 task seeds from ``selection_seed``); the configurations are ranked by the criterion
@@ -60,6 +61,7 @@ from smile_sb3.experiments import four_room as fr
 from smile_sb3.experiments.protocol import (
     apply_initiation,
     develop,
+    development_engines,
     draw_goals,
     run_goal_tasks,
     task_engine,
@@ -447,7 +449,12 @@ def _phase(
         "goals": goals,
         "development": development,
         "configurations": table,
-        "engine": engines,
+        "engines": {
+            "development": development_engines(
+                cfg.engine, [*smile_devs, *random_devs], f"sweep ({label})"
+            ),
+            "tasks": engines,
+        },
         "n_tasks": len(tasks),
     }
 
