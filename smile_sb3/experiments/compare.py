@@ -355,9 +355,8 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
     if cfg.diffusion:
         for m in maps:
             hx = [sets[(m, r, d)] for r in rules for d in range(cfg.seeds)]
-            dts = [
-                dt["primitive"] for dt in diffusion_of(cfg.four_room(m, learners[0]), [None, *hx])
-            ]
+            fc = cfg.four_room(m, learners[0])
+            dts = [dt["primitive"] for dt in diffusion_of(fc, [None, *hx], backend)]
             diffusion[m] = {_Q: dts[:1]}
             for k, r in enumerate(rules):
                 diffusion[m][r] = dts[1 + k * cfg.seeds : 1 + (k + 1) * cfg.seeds]

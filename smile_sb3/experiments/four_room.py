@@ -403,7 +403,8 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
     # 3. diffusion times
     diffusion: dict[str, Any] = {}
     if cfg.diffusion:
-        base, *rest = diffusion_of(cfg, [None, *option_bytes["random"], *option_bytes["smile"]])
+        every = [None, *option_bytes["random"], *option_bytes["smile"]]
+        base, *rest = diffusion_of(cfg, every, backend)
         diffusion["q_learning"] = {u: [v] * cfg.seeds for u, v in base.items()}
         for k, m in enumerate(("random", "smile")):
             chunk = rest[k * cfg.seeds : (k + 1) * cfg.seeds]

@@ -545,14 +545,20 @@ def run_goal_tasks(
 
 # --- analysis ------------------------------------------------------------------------------------
 def diffusion_of(
-    cfg: ProtocolSettings, option_sets: Sequence[str | None]
+    cfg: ProtocolSettings, option_sets: Sequence[str | None], backend: Backend | None = None
 ) -> list[dict[str, float]]:
     """The exact diffusion times (:func:`~smile_sb3.experiments.analysis.diffusion_times`) of
-    each option set (bytes as hex; ``None``: primitives only) on ``cfg``'s Four-Room."""
+    each option set (bytes as hex; ``None``: primitives only) on ``cfg``'s Four-Room, in order;
+    one option set per task on ``backend`` (its workers) where given, else in this process (the
+    same computation either way)."""
+    tasks = [(cfg, h) for h in option_sets]
+    if backend is None:
+        return [_diffusion_task(t) for t in tasks]
+    return backend.map(_diffusion_task, tasks, desc="diffusion", chunksize=1)
+
+
+def _diffusion_task(task: tuple[ProtocolSettings, str | None]) -> dict[str, float]:
+    cfg, h = task
     P = FourRoomEnv(cfg.map, cfg.failure_prob).transition_matrix()
-    return [
-        diffusion_times(
-            P, None if h is None else OptionSet.from_bytes(bytes.fromhex(h)), cfg.option_cap
-        )
-        for h in option_sets
-    ]
+    options = None if h is None else OptionSet.from_bytes(bytes.fromhex(h))
+    return diffusion_times(P, options, cfg.option_cap)
