@@ -17,9 +17,9 @@ Prints figures; not a test. Four parts (``--parts``, default all):
    (the committed results' learner; development included; ``--table1-args`` adds options, e.g.
    ``"--density-runs 5"``), wall and CPU time
    (user + system of the command and its workers), and the table compared with the committed
-   ``benchmarks/results/four_room_paper_literal/results.json`` (the same learner; made on the
-   compiled engine since 2026-12-15, on the Python path before): for each method, mean and
-   max, whether each value lies in the other's 95% CI.
+   ``benchmarks/results/four_room_paper_literal/results.json`` (the same learner; its tasks on
+   the compiled engine since 2026-12-15, its development since 2026-12-23, on the Python path
+   before): for each method, mean and max, whether each value lies in the other's 95% CI.
 4. ``playworld``: Playworld stage two for ``--pw-seeds`` (5) seeds: each seed's options are
    developed once (Python, SMILe), then stage two (Q-learning and SMILe learners, tasks 1-5,
    1,000 episodes each) runs on both engines; wall and CPU seconds per engine, and the
