@@ -12,8 +12,8 @@ import json
 import sys
 import time
 
-from smile_sb3.experiments.runner import task_seed
 from smile_sb3.experiments.playworld import PlayworldConfig, _develop
+from smile_sb3.experiments.runner import task_seed
 
 
 def main(rule: str = "learned", seeds: int = 3, cap: int = 30) -> None:
