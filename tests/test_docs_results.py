@@ -103,6 +103,20 @@ def _edit(path: Path, key: str, value: Any) -> None:
     path.write_text(json.dumps(data))
 
 
+def _committed_smile_cell() -> tuple[str, str]:
+    """The committed Table 1 SMILe/Q mean cell, ``("**0.762**", "[0.705, 0.819]")``-shaped."""
+    res = json.loads((ROOT / "benchmarks/results/four_room/results.json").read_text())
+    mean = res["summary"]["ratios"]["smile"]["mean"]
+    lo, hi = res["summary"]["ratios"]["smile"]["mean_ci"]
+    return f"**{mean:.3f}**", f"[{lo:.3f}, {hi:.3f}]"
+
+
+def _committed_wall() -> str:
+    """The committed Table 1 wall time as ``timing.wall`` renders it (one decimal)."""
+    wall = json.loads((ROOT / "benchmarks/results/four_room/timing.json").read_text())["wall_s"]
+    return f"{wall:.1f} s"
+
+
 TABLE1_PAGE = """Intro.
 
 <!-- results:four_room.table1 -->
@@ -117,7 +131,8 @@ Wall time <!-- results:timing.wall four_room -->?<!-- /results --> in all.
 
 def test_a_changed_results_file_fails_the_check(results_copy: Path) -> None:
     page = rd.render_text(TABLE1_PAGE, "page.md", results_copy)
-    assert "| SMILe / Q-learning | **0.722** [0.698, 0.750] |" in page
+    mean, ci = _committed_smile_cell()
+    assert f"| SMILe / Q-learning | {mean} {ci} |" in page
     assert rd.check_text(page, "page.md", results_copy) == []
     _edit(results_copy / "four_room/results.json", "summary.ratios.smile.mean", 0.5)
     _edit(results_copy / "four_room/timing.json", "wall_s", 12.34)
@@ -127,15 +142,16 @@ def test_a_changed_results_file_fails_the_check(results_copy: Path) -> None:
         ("four_room.table1", 3),
         ("timing.wall four_room", wall_line),
     ]
-    assert "+| SMILe / Q-learning | **0.500** [0.698, 0.750]" in bad[0].diff
+    assert f"+| SMILe / Q-learning | **0.500** {ci}" in bad[0].diff
     new = rd.render_text(page, "page.md", results_copy)
-    assert "**0.500** [0.698, 0.750]" in new
+    assert f"**0.500** {ci}" in new
     assert "Wall time <!-- results:timing.wall four_room -->12.3 s<!-- /results --> in all." in new
 
 
 def test_a_hand_edited_number_fails_the_check() -> None:
     text = (ROOT / "docs/results.md").read_text()
-    edited = text.replace("**0.722** [0.698, 0.750]", "**0.700** [0.698, 0.750]", 1)
+    mean, ci = _committed_smile_cell()
+    edited = text.replace(f"{mean} {ci}", f"**0.700** {ci}", 1)
     assert edited != text
     bad = rd.check_text(edited, "docs/results.md")
     assert [m.spec for m in bad] == ["four_room.table1"]
@@ -154,7 +170,8 @@ def test_check_command_names_the_stale_region(
     assert page.read_text().endswith("1 s<!-- /results -->.\n")  # --check changes nothing
     assert rd.main(["--root", str(tmp_path)]) == 0
     assert (
-        page.read_text() == "Took <!-- results:timing.wall four_room -->74.6 s<!-- /results -->.\n"
+        page.read_text()
+        == f"Took <!-- results:timing.wall four_room -->{_committed_wall()}<!-- /results -->.\n"
     )
     assert rd.main(["--check", "--root", str(tmp_path)]) == 0
 
@@ -192,7 +209,7 @@ def test_markers_inside_code_fences_are_text() -> None:
     regions = rd.find_regions(text)
     assert [r.spec for r in regions] == ["timing.wall four_room"]
     assert rd.render_text(text).endswith(
-        "After: <!-- results:timing.wall four_room -->74.6 s<!-- /results -->\n"
+        f"After: <!-- results:timing.wall four_room -->{_committed_wall()}<!-- /results -->\n"
     )
 
 
