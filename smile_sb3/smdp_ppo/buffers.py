@@ -111,6 +111,21 @@ class _SMDPRolloutMixin:
     def _reset_smdp(self) -> None:
         self.option_steps = np.ones((self.buffer_size, self.n_envs), dtype=np.int64)
 
+    def reset(self) -> None:
+        self._reset_smdp()
+        super().reset()  # type: ignore[misc]
+
+    def add(
+        self,
+        *args: Any,
+        option_steps: np.ndarray | Sequence[int] | None = None,
+        **kwargs: Any,
+    ) -> None:
+        """sb3-contrib's ``add`` (``obs, action, reward, episode_start, value, log_prob,
+        action_masks=``) plus ``option_steps``, the ``k`` of each env's decision."""
+        self._store_steps(option_steps)
+        super().add(*args, **kwargs)  # type: ignore[misc]
+
     def _store_steps(self, option_steps: Any) -> None:
         """Write ``k`` at ``self.pos`` (call before the base ``add`` advances it)."""
         if option_steps is None:
@@ -217,21 +232,6 @@ class SMDPRolloutBuffer(_SMDPRolloutMixin, MaskableRolloutBuffer):
             buffer_size, observation_space, action_space, device, gae_lambda, gamma, n_envs
         )
 
-    def reset(self) -> None:
-        self._reset_smdp()
-        super().reset()
-
-    def add(  # type: ignore[override]
-        self,
-        *args: Any,
-        option_steps: np.ndarray | Sequence[int] | None = None,
-        **kwargs: Any,
-    ) -> None:
-        """sb3-contrib's ``add`` (``obs, action, reward, episode_start, value, log_prob,
-        action_masks=``) plus ``option_steps``, the ``k`` of each env's decision."""
-        self._store_steps(option_steps)
-        super().add(*args, **kwargs)
-
 
 class SMDPDictRolloutBuffer(_SMDPRolloutMixin, MaskableDictRolloutBuffer):
     """:class:`SMDPRolloutBuffer` for ``Dict`` observations (sb3-contrib's
@@ -252,17 +252,3 @@ class SMDPDictRolloutBuffer(_SMDPRolloutMixin, MaskableDictRolloutBuffer):
         super().__init__(
             buffer_size, observation_space, action_space, device, gae_lambda, gamma, n_envs
         )
-
-    def reset(self) -> None:
-        self._reset_smdp()
-        super().reset()
-
-    def add(  # type: ignore[override]
-        self,
-        *args: Any,
-        option_steps: np.ndarray | Sequence[int] | None = None,
-        **kwargs: Any,
-    ) -> None:
-        """sb3-contrib's ``add`` plus ``option_steps`` (see :meth:`SMDPRolloutBuffer.add`)."""
-        self._store_steps(option_steps)
-        super().add(*args, **kwargs)
