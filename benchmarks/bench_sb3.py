@@ -97,7 +97,7 @@ class Config:
     worlds: dict[str, WorldConfig] = field(
         default_factory=lambda: {
             "four_room": WorldConfig(30_000, 1_000, 100, 1_000, list(range(5))),
-            "nine_room": WorldConfig(60_000, 2_000, 200, 1_000, list(range(5))),
+            "nine_room": WorldConfig(60_000, 2_000, 200, 1_000, list(range(10))),
             "minigrid": WorldConfig(40_000, 2_000, 200, 1_000, list(range(5))),
         }
     )
