@@ -299,7 +299,7 @@ def test_buffer_validates_option_info() -> None:
     buf = SMDPReplayBuffer(10, spaces.Discrete(8), spaces.Discrete(4), device="cpu", gamma=GAMMA)
     with pytest.raises(ValueError, match="same gamma"):
         add(buf, [{"option_steps": 3, "option_discount": 0.95**3}])
-    for bad in (0, 2.5, True):
+    for bad in (0, 2.5, True, "three", [2]):
         with pytest.raises(ValueError, match="option_steps"):
             add(buf, [{"option_steps": bad}])
     with pytest.raises(ValueError, match="gamma"):

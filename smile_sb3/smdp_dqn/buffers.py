@@ -46,6 +46,59 @@ NEXT_ACTION_MASK_INFO_KEY = "next_action_mask"
 """``info`` key the buffer reads the next state's boolean action mask from."""
 
 
+def option_steps_of(
+    infos: list[dict[str, Any]], gamma: float, *, learner: str, missing: str | None = None
+) -> np.ndarray:
+    """``k = info["option_steps"]`` of each env's transition, checked, as an int64 array.
+
+    Each ``k`` must be an integer >= 1; where an info also has ``"option_discount"`` it must
+    equal ``gamma ** k`` (the wrapper and the learner use the same gamma). A missing ``k`` is 1
+    (a primitive step) unless ``missing`` is given: then it is an error whose message ends with
+    ``missing`` (what to do). ``learner`` names the learner in the messages.
+
+    Example:
+        >>> option_steps_of([{"option_steps": 3}, {}], 0.9, learner="DQN").tolist()
+        [3, 1]
+        >>> option_steps_of([{"option_steps": 2, "option_discount": 0.5}], 0.9, learner="DQN")
+        ... # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        ValueError: info['option_discount']=0.5 is not gamma**option_steps=0.81... (DQN ...
+    """
+    steps = np.ones(len(infos), dtype=np.int64)
+    for i, info in enumerate(infos):
+        k = info.get(OPTION_STEPS_INFO_KEY)
+        if k is None:
+            if missing is None:
+                continue
+            raise ValueError(
+                f"{learner} needs info['{OPTION_STEPS_INFO_KEY}'] (the primitive steps of the "
+                f"decision) on every step; env {i} returned an info with the keys "
+                f"{sorted(info)}: {missing}"
+            )
+        if (
+            isinstance(k, (bool, np.bool_))
+            or not isinstance(k, (int, np.integer, float, np.floating))
+            or not float(k).is_integer()
+            or k < 1
+        ):
+            raise ValueError(
+                f"info['{OPTION_STEPS_INFO_KEY}'] must be an integer >= 1, got {k!r} (env {i})"
+            )
+        steps[i] = int(k)
+        discount = info.get(OPTION_DISCOUNT_INFO_KEY)
+        if discount is not None and not math.isclose(
+            float(discount), gamma ** int(k), rel_tol=1e-6, abs_tol=1e-12
+        ):
+            raise ValueError(
+                f"info['{OPTION_DISCOUNT_INFO_KEY}']={float(discount)!r} is not "
+                f"gamma**option_steps={gamma ** int(k)!r} ({learner} gamma={gamma}, "
+                f"option_steps={int(k)}, env {i}): give the options wrapper and the learner "
+                "the same gamma"
+            )
+    return steps
+
+
 class SMDPReplayBufferSamples(NamedTuple):
     """A batch of option-level transitions (the fields of SB3's ``ReplayBufferSamples`` first).
 
@@ -213,24 +266,7 @@ class _SMDPStorageMixin(Generic[_Samples]):
         """Write ``k`` and the next-state masks at ``self.pos`` (call before the base ``add``)."""
         if len(infos) != self.n_envs:
             raise ValueError(f"expected {self.n_envs} infos (one per env), got {len(infos)}")
-        steps = np.ones(self.n_envs, dtype=np.int64)
-        for i, info in enumerate(infos):
-            k = info.get(OPTION_STEPS_INFO_KEY, 1)
-            if isinstance(k, bool) or not float(k).is_integer() or int(k) < 1:
-                raise ValueError(
-                    f"info['{OPTION_STEPS_INFO_KEY}'] must be an integer >= 1, got {k!r} (env {i})"
-                )
-            steps[i] = int(k)
-            env_discount = info.get(OPTION_DISCOUNT_INFO_KEY)
-            if env_discount is not None and not math.isclose(
-                float(env_discount), self.gamma ** int(k), rel_tol=1e-6, abs_tol=1e-12
-            ):
-                raise ValueError(
-                    f"info['{OPTION_DISCOUNT_INFO_KEY}']={float(env_discount)!r} does not equal "
-                    f"gamma**option_steps={self.gamma ** int(k)!r} (buffer gamma={self.gamma}, "
-                    f"option_steps={int(k)}): the environment wrapper (e.g. OptionsWrapper) and "
-                    "the learner must use the same gamma."
-                )
+        steps = option_steps_of(infos, self.gamma, learner="the buffer")
         self.option_steps[self.pos] = steps
 
         if next_action_masks is not None:

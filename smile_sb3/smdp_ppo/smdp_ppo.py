@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any, TypeVar
 
 import numpy as np
@@ -17,9 +16,8 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import obs_as_tensor
 from stable_baselines3.common.vec_env import DummyVecEnv, VecEnv, VecEnvWrapper
 
+from smile_sb3.smdp_dqn.buffers import option_steps_of
 from smile_sb3.smdp_ppo.buffers import (
-    OPTION_DISCOUNT_INFO_KEY,
-    OPTION_STEPS_INFO_KEY,
     SMDPDictRolloutBuffer,
     SMDPRolloutBuffer,
     _SMDPRolloutMixin,
@@ -245,38 +243,14 @@ class SMDPPPO(MaskablePPO):
 
     def _option_steps(self, infos: list[dict[str, Any]]) -> np.ndarray:
         """``k`` of each env's decision, from ``info["option_steps"]`` (checked)."""
-        steps = np.empty(len(infos), dtype=np.int64)
-        for i, info in enumerate(infos):
-            k = info.get(OPTION_STEPS_INFO_KEY)
-            if k is None:
-                raise ValueError(
-                    f"SMDPPPO needs info['{OPTION_STEPS_INFO_KEY}'] (the primitive steps of the "
-                    f"decision) on every step; env {i} returned an info with the keys "
-                    f"{sorted(info)}: wrap the env in smile_sb3.OptionsWrapper (it reports "
-                    "option_steps, 1 for a primitive), or train with sb3_contrib's MaskablePPO "
-                    "where no decision spans several steps"
-                )
-            if (
-                isinstance(k, (bool, np.bool_))
-                or not isinstance(k, (int, np.integer, float, np.floating))
-                or not float(k).is_integer()
-                or k < 1
-            ):
-                raise ValueError(
-                    f"info['{OPTION_STEPS_INFO_KEY}'] must be an integer >= 1, got {k!r} (env {i})"
-                )
-            steps[i] = int(k)
-            env_discount = info.get(OPTION_DISCOUNT_INFO_KEY)
-            if env_discount is not None and not math.isclose(
-                float(env_discount), self.gamma ** int(k), rel_tol=1e-6, abs_tol=1e-12
-            ):
-                raise ValueError(
-                    f"info['{OPTION_DISCOUNT_INFO_KEY}']={float(env_discount)!r} is not "
-                    f"gamma**option_steps={self.gamma ** int(k)!r} (SMDPPPO gamma={self.gamma}, "
-                    f"option_steps={int(k)}, env {i}): give the options wrapper and SMDPPPO the "
-                    "same gamma"
-                )
-        return steps
+        return option_steps_of(
+            infos,
+            self.gamma,
+            learner="SMDPPPO",
+            missing="wrap the env in smile_sb3.OptionsWrapper (it reports option_steps, 1 for a "
+            "primitive), or train with sb3_contrib's MaskablePPO where no decision spans "
+            "several steps",
+        )
 
     def collect_rollouts(
         self,
