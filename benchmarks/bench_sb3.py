@@ -371,6 +371,19 @@ def run_one(job: tuple[str, str, int, Config, str | None, str | None, str]) -> d
 # ------------------------------------------------------------------------------ summary
 
 
+def ratio_ci(
+    a: list[float], b: list[float], n_resamples: int = 10_000, seed: int = 0
+) -> list[float]:
+    """95% percentile bootstrap CI of ``mean(a) / mean(b)``, the two samples resampled
+    independently (the runs of two methods share nothing but the seed numbers)."""
+    rng = np.random.default_rng(seed)
+    x, y = np.asarray(a, float), np.asarray(b, float)
+    ma = x[rng.integers(0, x.size, (n_resamples, x.size))].mean(axis=1)
+    mb = y[rng.integers(0, y.size, (n_resamples, y.size))].mean(axis=1)
+    lo, hi = np.quantile(ma / mb, [0.025, 0.975])
+    return [float(lo), float(hi)]
+
+
 def summarize(rows: list[dict[str, Any]], dev: dict[str, dict[str, Any]], cfg: Config) -> dict:
     """Per world and method: mean [95% bootstrap CI], reached; pairs: ratio and payback."""
     from smile_sb3.experiments.stats import bootstrap_ci
@@ -402,6 +415,7 @@ def summarize(rows: list[dict[str, Any]], dev: dict[str, dict[str, Any]], cfg: C
                         "options": opt,
                         "plain": plain,
                         "ratio": a["mean"] / b["mean"],
+                        "ratio_ci": ratio_ci(a["values"], b["values"]),
                         "ci_upper_below_plain_mean": a["ci"][1] < b["mean"],
                         "saving_per_task": saving,
                         "tasks_to_pay_off": (
@@ -425,7 +439,10 @@ def markdown(summary: dict[str, Any], cfg: Config) -> str:
         dev = ws.get("development") or {}
         for method, m in ws["methods"].items():
             p = pairs.get(method.partition(":")[0]) if method.partition(":")[0] == method else None
-            ratio = f"{p['ratio']:.2f}x {p['plain']}" if p else ""
+            ratio = ""
+            if p:
+                lo, hi = p["ratio_ci"]
+                ratio = f"{p['ratio']:.2f}x [{lo:.2f}, {hi:.2f}] {p['plain']}"
             pay = ""
             cost = ""
             if method.partition(":")[0] in OPTION_METHODS:
@@ -451,7 +468,8 @@ def markdown(summary: dict[str, Any], cfg: Config) -> str:
             ok = p["ratio"] <= target and p["ci_upper_below_plain_mean"]
             verdict = "holds" if ok else "does not hold"
             line = (
-                f"- {world}, {p['options']} vs {p['plain']}: {p['ratio']:.2f}x (goal <= "
+                f"- {world}, {p['options']} vs {p['plain']}: {p['ratio']:.2f}x "
+                f"[{p['ratio_ci'][0]:.2f}, {p['ratio_ci'][1]:.2f}] (goal <= "
                 f"{target}x with the CI's upper end {a['ci'][1]:,.0f} below {b['mean']:,.0f}): "
                 f"**{verdict}**"
             )

@@ -813,6 +813,30 @@ def sb3_table(res: dict[str, Any]) -> str:
     return _table(header, rows)
 
 
+@renderer("sb3.pairs", "sb3/results.json")
+def sb3_pairs(res: dict[str, Any]) -> str:
+    """bench_sb3.py, the README's view: each option method over its plain twin, per world."""
+    names = {"smdp_dqn": "SMDPDQN / DQN", "smdp_ppo": "SMDPPPO / PPO"}
+    names["maskable_ppo"] = "MaskablePPO / PPO"
+    rows = []
+    for world, ws in res["summary"].items():
+        for p in ws["pairs"]:
+            a, b = ws["methods"][p["options"]], ws["methods"][p["plain"]]
+            ci = p.get("ratio_ci")
+            cell = f"**{p['ratio']:.2f}**" + (f" [{ci[0]:.2f}, {ci[1]:.2f}]" if ci else "")
+            rows.append(
+                [
+                    _SB3_WORLDS.get(world, world),
+                    names.get(p["options"], p["options"]),
+                    cell,
+                    f"{a['reached']}/{a['n']} vs {b['reached']}/{b['n']}",
+                    f"{a['mean']:,.0f} vs {b['mean']:,.0f}",
+                ]
+            )
+    header = ["World", "Pair", "steps ratio [95% CI]", "runs that reached 90%", "mean steps"]
+    return _table(header, rows)
+
+
 # --- command line --------------------------------------------------------------------------------
 def _check_all(root: Path, results: Path) -> list[Mismatch]:
     bad: list[Mismatch] = []

@@ -92,3 +92,16 @@ def _render_docs() -> Any:
 def test_unknown_method_is_refused() -> None:
     with pytest.raises(SystemExit):
         bench_sb3.main(["--methods", "smdp_dqn:nope"])
+
+
+def test_ratio_ci_of_constant_samples_is_the_ratio() -> None:
+    assert bench_sb3.ratio_ci([6.0, 6.0, 6.0], [4.0, 4.0]) == [1.5, 1.5]
+
+
+def test_ratio_ci_brackets_the_ratio_and_widens_with_spread() -> None:
+    a, b = [10.0, 20.0, 30.0], [20.0, 20.0, 20.0]
+    lo, hi = bench_sb3.ratio_ci(a, b)
+    # mean(a)/mean(b) = 1; resampled means of a lie in [10, 30], so the ratio in [0.5, 1.5]
+    assert 0.5 <= lo < 1.0 < hi <= 1.5
+    lo2, hi2 = bench_sb3.ratio_ci([5.0, 20.0, 35.0], b)
+    assert lo2 < lo and hi2 > hi

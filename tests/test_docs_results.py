@@ -74,7 +74,8 @@ def test_the_tables_that_exist_are_rendered() -> None:
     # every registered renderer is used somewhere (no dead table)
     assert set(rd.RENDERERS) <= specs
     readme = {r.spec for r in rd.find_regions((ROOT / "README.md").read_text())}
-    assert readme == {"four_room.table1"}  # the README's one results table
+    # the README's results tables: Table 1 and the SB3 pairs (issue 23: "README ... its numbers")
+    assert readme == {"four_room.table1", "sb3.pairs"}
 
 
 def test_check_command_passes_on_the_checkout(capsys: pytest.CaptureFixture[str]) -> None:
