@@ -19,6 +19,10 @@ also enter the replay buffer as one-step transitions); the method is then named
 ``smdp_dqn+smile+interrupt``, ``smdp_dqn+smile+intra`` or ``smdp_dqn+smile+interrupt+intra``.
 Without them the command and its results are as below.
 
+The figures below are of 2026-12-15, before SMDPDQN's issue-23 defaults (``interrupt_start``,
+``intra_option_values``); they are kept as that day's record. The current SB3 benchmark, with
+today's defaults, more worlds and PPO, is ``benchmarks/bench_sb3.py`` (``benchmarks/sb3.md``).
+
 With both, on the library's current default options (2026-12-15, after the option-termination
 default became ``"learned"``; 2 Xeon cores, 101 s wall; the DQN rows equal the table below)::
 
