@@ -115,7 +115,16 @@ class Config:
     threshold: float = 0.9
     """Success rate to reach."""
     gamma: float = 0.95
-    """Discount per primitive step (SMILe's; the wrapper's and the learners')."""
+    """Discount per primitive step (SMILe's; the wrapper's and the learners' unless
+    ``learner_gamma`` is set)."""
+    learner_gamma: float | None = None
+    """Discount per primitive step of the learners and their options wrapper only (``None``:
+    ``gamma``); the skills are developed with ``gamma`` either way."""
+
+    @property
+    def task_gamma(self) -> float:
+        """The learners' discount per primitive step."""
+        return self.gamma if self.learner_gamma is None else self.learner_gamma
 
 
 def _hyperparams(kind: str) -> dict[str, Any]:
@@ -227,7 +236,9 @@ class EvalUntil:
                 super().__init__()
                 self.masked = options is not None
                 env = task_env(world, wcfg.eval_cap)
-                self.eval_env = OptionsWrapper(env, options, gamma=cfg.gamma) if options else env
+                self.eval_env = (
+                    OptionsWrapper(env, options, gamma=cfg.task_gamma) if options else env
+                )
                 self.eval_env.reset(seed=10_000 + seed)
                 self.primitive = 0
                 self.next_eval = wcfg.eval_every
@@ -300,8 +311,8 @@ def run_one(job: tuple[str, str, int, Config, str | None, str | None, str]) -> d
     if base in OPTION_METHODS:
         assert options_path is not None
         options = OptionSet.load(options_path, train)
-        train = OptionsWrapper(train, options, gamma=cfg.gamma)
-    common: dict[str, Any] = {"gamma": cfg.gamma, "seed": seed, "tensorboard_log": tensorboard}
+        train = OptionsWrapper(train, options, gamma=cfg.task_gamma)
+    common: dict[str, Any] = {"gamma": cfg.task_gamma, "seed": seed, "tensorboard_log": tensorboard}
     model: Any
     if base == "dqn":
         from stable_baselines3 import DQN
@@ -523,6 +534,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--eval-episodes", type=int, default=None)
     p.add_argument("--skills", type=int, default=Config.skills, help="SMILe skills per world")
     p.add_argument("--dev-seed", type=int, default=Config.dev_seed, help="development seed")
+    p.add_argument(
+        "--learner-gamma",
+        type=float,
+        default=None,
+        help="discount of the learners and the options wrapper (default: SMILe's gamma, 0.95); "
+        "the skills are developed with 0.95 either way. Use another --out.",
+    )
     p.add_argument("--tensorboard", default=None, metavar="DIR", help="TensorBoard folder")
     p.add_argument(
         "--summarize",
@@ -533,6 +551,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--work", default=str(ROOT / "runs/bench_sb3"), help="options cache folder")
     args = p.parse_args(argv)
     cfg = Config(variants=dict(args.variant), skills=args.skills, dev_seed=args.dev_seed)
+    if args.learner_gamma is not None:
+        if not 0.0 < args.learner_gamma <= 1.0:
+            p.error(f"--learner-gamma must lie in (0, 1], got {args.learner_gamma}")
+        cfg.learner_gamma = args.learner_gamma
     for m in args.methods:
         base, _, var = m.partition(":")
         if base not in METHODS or (var and (base != "smdp_dqn" or var not in cfg.variants)):
