@@ -2,6 +2,7 @@
 
 from gymnasium.envs.registration import register, registry
 
+from smile_sb3.envs import maps
 from smile_sb3.envs.four_room import FOUR_ROOM_10X10, FOUR_ROOM_13X13, NINE_ROOM_22X22, FourRoomEnv
 from smile_sb3.envs.playworld import PlayworldEnv
 
@@ -11,6 +12,7 @@ __all__ = [
     "NINE_ROOM_22X22",
     "FourRoomEnv",
     "PlayworldEnv",
+    "maps",
     "register_envs",
 ]
 

@@ -8,6 +8,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from smile_sb3.envs.maps import parse_map_spec
+
 __all__ = ["FOUR_ROOM_10X10", "FOUR_ROOM_13X13", "NINE_ROOM_22X22", "FourRoomEnv"]
 
 FOUR_ROOM_13X13 = """\
@@ -127,9 +129,10 @@ class FourRoomEnv(gym.Env[np.int64, np.int64]):
 
     Args:
         map: ``"13x13"`` (default), ``"10x10"``, ``"nine_room"`` (ours: nine 6x6 rooms and ten
-            doors, 334 free cells, :data:`NINE_ROOM_22X22`), or an ASCII map: ``w`` (or ``#``)
-            for walls, space (or ``.``) for free cells, optional ``S`` start and ``G`` goal
-            cells.
+            doors, 334 free cells, :data:`NINE_ROOM_22X22`), a generated map ``"family:seed"``
+            (``"rooms:3"``, ``"maze:0"``, ``"open:7"``: :func:`smile_sb3.envs.maps.generate`
+            with every parameter drawn from the seed), or an ASCII map: ``w`` (or ``#``) for
+            walls, space (or ``.``) for free cells, optional ``S`` start and ``G`` goal cells.
         failure_prob: probability that an action fails, in ``[0, 1]``.
         goal: goal state id or ``(row, col)``, or ``None``.
         start: start state id or ``(row, col)``; default the upper-left free cell (or ``S``).
@@ -157,9 +160,10 @@ class FourRoomEnv(gym.Env[np.int64, np.int64]):
     ) -> None:
         if not isinstance(map, str):
             raise TypeError(
-                f"map must be '13x13', '10x10', 'nine_room' or an ASCII map string, got {map!r}"
+                f"map must be '13x13', '10x10', 'nine_room', a generated map 'family:seed' "
+                f"(e.g. 'maze:3') or an ASCII map string, got {map!r}"
             )
-        text = _MAPS.get(map, map)
+        text = _MAPS.get(map) or parse_map_spec(map) or map
         if isinstance(failure_prob, bool) or not isinstance(failure_prob, (int, float)):
             raise TypeError(f"failure_prob must be a float in [0, 1], got {failure_prob!r}")
         if not 0.0 <= float(failure_prob) <= 1.0:
