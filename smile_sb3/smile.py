@@ -96,7 +96,8 @@ class IterationRecord:
     """Solver of Eq. 2 in the last motivating phase: ``"direct"`` or ``"iterative"`` (chosen by
     the number of states, see :func:`smile_sb3.interest.select_solver`)."""
     events: dict[str, int] = field(default_factory=dict)
-    """Counts of ``info["events"]`` names seen in the last babbling phase (if the env has any)."""
+    """Counts of ``info["events"]`` names seen in the last babbling phase (if the env has any),
+    on every primitive step, inside options too (the wrapper's ``info["option_events"]``)."""
     steps: dict[str, int] = field(default_factory=dict)
     """Primitive steps / decisions / episodes per phase."""
     initiation_size: int = 0
@@ -626,7 +627,7 @@ class SMILe:
                 model.update(s, s2, a)
                 prims += info["option_steps"]
                 decisions += 1
-                for ev in info.get("events", ()) or ():
+                for ev in info.get("option_events", ()) or ():  # every primitive step's
                     events[ev] = events.get(ev, 0) + 1
                 s = s2
                 if term or trunc:

@@ -1,8 +1,8 @@
 """SMILe's development on the compiled engine against the Python path (the reference).
 
 Exact where nothing is random: babbling replayed decision by decision through the
-``OptionsWrapper`` (options nested, cut by the cap and the episode's end, the events of each
-decision), skill acquisition on a deterministic world with no exploration, no start walk and
+``OptionsWrapper`` (options nested, cut by the cap and the episode's end, the events of every
+primitive step), skill acquisition on a deterministic world with no exploration, no start walk and
 ``tie_break="first"`` (the option, the visit counts, the step counts; with and without the
 learner's flags). The same distributions otherwise: per-run statistics of whole developments
 (subgoal frequencies, interest vectors, steps per phase) compared by two-sample tests, each test
@@ -65,7 +65,7 @@ def _replay(env: gym.Env[Any, Any], options: OptionSet | None, res: Any, max_opt
             obs, _, term, trunc, info = wrapper.step(a)
             assert ix.index(obs) == s2, (ep, d, a)
             model.update(s, s2, a)
-            events.update(info.get("events", ()))
+            events.update(info.get("option_events", ()))  # every primitive step's
             steps += info["option_steps"]
             i += 1
             assert not (term or trunc) or d == n_dec - 1  # the episode ends where the log does
@@ -93,7 +93,7 @@ def test_babbling_on_the_engine_is_the_wrappers_decision_by_decision(cap: int) -
     assert (res.model.matrix() != model.matrix()).nnz == 0
 
 
-def test_babbling_counts_the_events_of_each_decision_s_last_step_as_the_wrapper_reports() -> None:
+def test_babbling_counts_the_events_of_every_primitive_step_as_the_wrapper_reports() -> None:
     env = PlayworldEnv(dark_failure_prob=0.0)  # deterministic; the start is drawn at reset
     world = TabularWorld.from_env(env)
     ix = StateIndexer(env.observation_space)

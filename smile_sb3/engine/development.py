@@ -8,8 +8,8 @@ phases on a :class:`TabularWorld` with the engine's kernel
 
 - :func:`babble`: episodes of uniformly random available actions of ``O^k`` (options executed
   as the wrapper executes them), every decision counted into a
-  :class:`~smile_sb3.model.TransitionModel`, and the events the world reports on the last
-  primitive step of each decision (``info["events"]`` of the wrapper's step);
+  :class:`~smile_sb3.model.TransitionModel`, and the events the world reports on every
+  primitive step, inside options too (``info["option_events"]`` of the wrapper's step);
 - :func:`acquire_q`: SMDP Q-learning over ``O^{k-1}`` with the subgoal reward of
   :class:`~smile_sb3.SubgoalRewardWrapper` (``intrinsic * gamma^(k-1)`` on arrival, which ends
   the episode; options interrupted there), the start walk of
@@ -173,8 +173,8 @@ class Babbling:
     decisions: int
     episodes: int
     events: dict[str, int]
-    """Counts of the world's event names on the last primitive step of each decision (only
-    those seen, sorted by name)."""
+    """Counts of the world's event names over every primitive step of the phase, inside
+    options too (only those seen, sorted by name)."""
     log: np.ndarray
     """Every decision in order, ``(decisions, 4)``: state id, action, next state id, and the
     world transition of its last primitive step."""
@@ -227,6 +227,7 @@ def babble(
     _check_fit(eng, options)
     w = eng.world
     log = np.zeros((int(episodes) * int(episode_steps), 4), dtype=np.int64)
+    taken = np.zeros(w.event_counts.shape[1] if w.event_names else 0, dtype=np.int64)
     lengths, decisions, _, totals = run_kernel(
         w,
         options,
@@ -245,12 +246,13 @@ def babble(
         learn=False,
         decision_cap=int(episode_steps),
         log=log,
+        taken=taken,
     )
     log = log[: int(totals[2])]
     model = TransitionModel.from_decisions(w.n_observations, log[:, 0], log[:, 1], log[:, 2])
     events: dict[str, int] = {}
     if w.event_names:
-        per_name = w.event_counts[:, log[:, 3]].sum(axis=1)
+        per_name = w.event_counts @ taken  # every primitive step's transition
         events = {name: int(c) for name, c in zip(w.event_names, per_name.tolist()) if c}
     return Babbling(
         model=model,

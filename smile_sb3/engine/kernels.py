@@ -185,6 +185,7 @@ def run_episodes(
     walk_max: int,
     visits: np.ndarray,
     log: np.ndarray,
+    taken: np.ndarray,
     lengths: np.ndarray,
     decisions: np.ndarray,
     terminated: np.ndarray,
@@ -209,7 +210,9 @@ def run_episodes(
 
     - babbling: ``eps = 1`` (uniform over the available actions), ``learn = False``, at most
       ``decision_cap`` decisions per episode, every decision ``(s, a, s', last transition)``
-      written to ``log`` (``totals[2]`` counts them);
+      written to ``log`` (``totals[2]`` counts them), and with a non-empty ``taken`` (one
+      entry per transition) every primitive step of the decisions counted there, inside
+      options too (what the events of a babbling phase are counted from);
     - skill acquisition (``subgoal >= 0``, ``SubgoalRewardWrapper`` over ``StartWalk`` over
       ``VisitCounter``): after each reset a walk of ``U{0..walk_max}`` uniform primitive steps
       (a walk step that ends the episode or reaches the subgoal resets; ``totals[0]`` counts
@@ -225,6 +228,7 @@ def run_episodes(
     buf = np.empty((256, 4), dtype=np.int64)  # (o, primitive, o', transition) inside options
     count = visits.shape[0] > 0
     n_log = log.shape[0]
+    tally = taken.shape[0] > 0
     acquiring = subgoal >= 0
     st = rng[0]
     for ep in range(episodes):
@@ -267,6 +271,8 @@ def run_episodes(
             trunc = False
             if a < n_prim:
                 t, st = _step(s, a, n_prim, indptr, nxt, cum, st)
+                if tally:
+                    taken[t] += 1
                 s = nxt[t]
                 ret = rew[t]
                 disc = gamma
@@ -298,6 +304,8 @@ def run_episodes(
                         depth += 1
                         b = policy[cur, o]
                     t, st = _step(s, b, n_prim, indptr, nxt, cum, st)
+                    if tally:
+                        taken[t] += 1
                     s = nxt[t]
                     ret += disc * rew[t]
                     disc *= gamma

@@ -21,6 +21,7 @@ __all__ = ["TIE_BREAKS", "CompiledQLearning", "EngineTask", "learn_many", "run_k
 TIE_BREAKS = tuple(kernels.TIE_BREAK_CODES)
 _NO_VISITS = np.zeros(0, dtype=np.int64)
 _NO_LOG = np.zeros((0, 4), dtype=np.int64)
+_NO_TAKEN = np.zeros(0, dtype=np.int64)
 """Greedy tie-break rules: ``"random"``, ``"primitives"``, ``"first"`` (see the engine docs)."""
 
 
@@ -257,6 +258,7 @@ def run_kernel(
     walk_max: int = 0,
     visits: np.ndarray = _NO_VISITS,
     log: np.ndarray = _NO_LOG,
+    taken: np.ndarray = _NO_TAKEN,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """One call of :func:`smile_sb3.engine.kernels.run_episodes` (``q`` and ``rng`` updated in
     place; ``max_opt`` and ``step_cap`` 0 for none; the development arguments as the kernel
@@ -307,6 +309,7 @@ def run_kernel(
         walk_max,
         visits,
         log,
+        taken,
         lengths,
         decisions,
         terminated,

@@ -136,6 +136,12 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
       interrupt state or the ``interrupt`` hook), in this order of precedence when several hold,
     - ``option_reward_sum``: the undiscounted sum of the primitive rewards of the decision (the
       episode return SB3's ``Monitor`` counts),
+    - ``option_events`` (only where the wrapped env reports ``info["events"]``, as the
+      Playworld and :class:`~smile_sb3.wrappers.MiniGridState` do): the events of every
+      primitive step of the decision, in the order they happened (one list, the steps' lists
+      joined; for a primitive, a copy of the step's own), so that an event reached in the
+      middle of an option is not lost. ``info["events"]`` itself, like every key of the env,
+      is the last primitive step's,
     - ``primitive_transitions`` (only with ``record_primitives=True``): the primitive steps of
       the decision, a list of :class:`PrimitiveTransition`,
     - ``action_mask``: on the step that ends an episode, the
@@ -267,6 +273,7 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         self._top_id = -1
         self._stack: tuple[int, ...] = ()
         self._record: list[PrimitiveTransition] | None = None
+        self._events: list[Any] | None = None
 
     # --- public helpers ------------------------------------------------------------------
     @property
@@ -382,6 +389,9 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
             info["option_interrupted"] = False
             info["option_stop"] = "primitive"
             info["option_reward_sum"] = r
+            ev = info.get("events")
+            if ev is not None:
+                info["option_events"] = list(ev)
             if term or trunc or "action_mask" in info:
                 self._own_mask(info)
             return obs, r, bool(term), bool(trunc), info
@@ -403,6 +413,7 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         self._top = self._opts[j]
         self._top_id = j
         self._record = [] if self.record_primitives else None
+        self._events = None
         self._stack = ()
         reached = self._run_option(j)
         info = self._info
@@ -415,6 +426,9 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         if self._record is not None:
             info["primitive_transitions"] = self._record
             self._record = None
+        if self._events is not None:
+            info["option_events"] = self._events
+            self._events = None
         if self._term or self._trunc or "action_mask" in info:
             self._own_mask(info)
         return self._obs, self._ret, self._term, self._trunc, info
@@ -435,6 +449,9 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         info["primitive_transitions"] = [
             _new_transition(PrimitiveTransition, (s, a, r, s2, term, ()))
         ]
+        ev = info.get("events")
+        if ev is not None:
+            info["option_events"] = list(ev)
         if term or trunc or "action_mask" in info:
             self._own_mask(info)
         return obs, r, term, bool(trunc), info
@@ -464,6 +481,12 @@ class OptionsWrapper(gym.Wrapper[Any, Any, Any, Any], gym.utils.RecordConstructo
         term = self._term = bool(term)
         trunc = self._trunc = bool(trunc)
         self._info = info
+        ev = info.get("events")
+        if ev is not None:
+            if self._events is None:
+                self._events = list(ev)
+            else:
+                self._events.extend(ev)
         if self._record is not None:
             self._record.append(
                 _new_transition(PrimitiveTransition, (s0, a, r, s, term, self._stack))
