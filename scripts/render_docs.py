@@ -690,7 +690,10 @@ def minigrid_fourrooms(res: dict[str, Any]) -> str:
     for key, label in (
         ("smile_over_q", "SMILe / Q-Learning"),
         ("random_over_q", "Random subgoals / Q-Learning"),
+        ("smile_over_random", "SMILe / Random subgoals"),
     ):
+        if key not in s:  # results of an older bench
+            continue
         r = s[key]
         rows.append(
             [
@@ -701,6 +704,27 @@ def minigrid_fourrooms(res: dict[str, Any]) -> str:
             ]
         )
     return _table(["method", "mean", "max", "goals where better"], rows)
+
+
+@renderer("minigrid.engines", "minigrid/results.json")
+def minigrid_engines(res: dict[str, Any]) -> str:
+    """FourRooms tasks on both engines with the same options: steps and the paired ratio."""
+    ec = res["engine_check"]
+    labels = {"q_learning": "Q-Learning", "random": "Random subgoals", "smile": "SMILe"}
+    rows = [
+        [
+            labels[m],
+            _triple(ec["per_method"][m]["compiled_mean_steps"], ",.0f"),
+            _triple(ec["per_method"][m]["python_mean_steps"], ",.0f"),
+            _triple(ec["per_method"][m]["compiled_over_python"], ".3f"),
+        ]
+        for m in labels
+    ]
+    for key, label in (("smile_over_q", "SMILe / Q-Learning"),
+                       ("smile_over_random", "SMILe / Random subgoals")):  # fmt: skip
+        c, p = ec["summary"]["compiled"][key]["mean"], ec["summary"]["python"][key]["mean"]
+        rows.append([f"{label} (mean)", _triple(c, ".3f"), _triple(p, ".3f"), ""])
+    return _table(["method", "compiled", "python", "compiled / python"], rows)
 
 
 @renderer("minigrid.events", "minigrid/results.json")
