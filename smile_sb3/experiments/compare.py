@@ -46,7 +46,15 @@ from smile_sb3.experiments.protocol import (
     run_goal_tasks,
     task_engine,
 )
-from smile_sb3.experiments.report import grid_panel, pyplot, save_figure, write_text
+from smile_sb3.experiments.report import (
+    ci_cell,
+    ci_cells,
+    grid_panel,
+    pyplot,
+    save_figure,
+    table,
+    write_text,
+)
 from smile_sb3.experiments.runner import Backend
 from smile_sb3.experiments.settings import (
     CHOICES,
@@ -90,7 +98,6 @@ _RULE_LABELS = {
     "random": "Random subgoals",
     "hallways": "Hallways (oracle)",
 }
-_Q = Q
 
 
 @dataclass
@@ -206,35 +213,22 @@ def format_tables(results: dict[str, Any]) -> str:
         "[95% bootstrap CI across seeds]. Ratio: rule / Q-learning (per seed, then mean). "
         "'wins': share of (seed, goal) tasks where the rule's cost is below Q-learning's.",
     ]
+    header = ["Subgoals", "Mean", "Max", "ratio mean", "ratio max", "wins", "diffusion time"]
     for map_name, per_learner in results["four_room"].items():
         for learner, res in per_learner.items():
-            lines += [
-                "",
-                f"### {map_name}, {learner} learner",
-                "",
-                "| Subgoals | Mean | Max | ratio mean | ratio max | wins | diffusion time |",
-                "|---|---|---|---|---|---|---|",
-            ]
+            rows = []
             for m, r in res["summary"].items():
-                label = "Q-learning (no options)" if m == _Q else _RULE_LABELS.get(m, m)
+                label = "Q-learning (no options)" if m == Q else _RULE_LABELS.get(m, m)
                 dt = results["diffusion_time"].get(map_name, {}).get(m)
-                dts = "" if not dt else f"{float(np.mean(dt)):.4g}"
-                ratio = (
-                    ("", "", "")
-                    if m == _Q
-                    else (
-                        f"{r['ratio_mean']:.3f} [{r['ratio_mean_ci'][0]:.3f}, "
-                        f"{r['ratio_mean_ci'][1]:.3f}]",
-                        f"{r['ratio_max']:.3f} [{r['ratio_max_ci'][0]:.3f}, "
-                        f"{r['ratio_max_ci'][1]:.3f}]",
+                ratio = ["", "", ""]
+                if m != Q:
+                    ratio = [
+                        *ci_cells(r, ("ratio_mean", "ratio_max")),
                         f"{100 * r['win_rate']:.1f}%",
-                    )
-                )
-                lines.append(
-                    f"| {label} | {r['mean']:.4g} [{r['mean_ci'][0]:.4g}, {r['mean_ci'][1]:.4g}] "
-                    f"| {r['max']:.4g} [{r['max_ci'][0]:.4g}, {r['max_ci'][1]:.4g}] | "
-                    f"{ratio[0]} | {ratio[1]} | {ratio[2]} | {dts} |"
-                )
+                    ]
+                dts = f"{float(np.mean(dt)):.4g}" if dt else ""
+                rows.append([label, *ci_cells(r, ("mean", "max"), ".4g"), *ratio, dts])
+            lines += ["", f"### {map_name}, {learner} learner", "", *table(header, rows)]
     pw = results.get("playworld")
     if pw:
         lines += [
@@ -242,16 +236,14 @@ def format_tables(results: dict[str, Any]) -> str:
             "### Playworld stage two (tasks 1-5 in turn): Q-learning's total steps over the "
             "rule's (development included) at the end; > 1: the rule's options pay off",
             "",
-            "| Subgoals | " + " | ".join(pw) + " |",
-            "|---|" + "---|" * len(pw),
         ]
-        rules = list(next(iter(pw.values())))
-        for rule in rules:
-            cells = []
-            for learner in pw:
-                st = pw[learner][rule]["final_ratio_q_over_smile"]
-                cells.append(f"{st['mean']:.3f} [{st['ci95'][0]:.3f}, {st['ci95'][1]:.3f}]")
-            lines.append(f"| {_RULE_LABELS.get(rule, rule)} | " + " | ".join(cells) + " |")
+        rows = []
+        for rule in next(iter(pw.values())):
+            stats = [pw[learner][rule]["final_ratio_q_over_smile"] for learner in pw]
+            rows.append(
+                [_RULE_LABELS.get(rule, rule), *(ci_cell(st["mean"], st["ci95"]) for st in stats)]
+            )
+        lines += table(["Subgoals", *pw], rows)
     return "\n".join(lines) + "\n"
 
 
@@ -320,14 +312,14 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
         )
         for m in maps
     }
-    methods = (_Q, *rules)
+    methods = (Q, *rules)
     tasks = []
     for m in maps:
         for learner in learners:
             fc = cfg.four_room(m, learner)
             for meth in methods:
-                key = None if meth == _Q else (m, meth)
-                mi = METHODS.index("q_learning" if meth == _Q else "smile")  # Table 1's seeds
+                key = None if meth == Q else (m, meth)
+                mi = METHODS.index("q_learning" if meth == Q else "smile")  # Table 1's seeds
                 tasks += [
                     (fc, None if key is None else (*key, d), gi, d, mi)
                     for d in range(cfg.seeds)
@@ -357,7 +349,7 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
             hx = [sets[(m, r, d)] for r in rules for d in range(cfg.seeds)]
             fc = cfg.four_room(m, learners[0])
             dts = [dt["primitive"] for dt in diffusion_of(fc, [None, *hx], backend)]
-            diffusion[m] = {_Q: dts[:1]}
+            diffusion[m] = {Q: dts[:1]}
             for k, r in enumerate(rules):
                 diffusion[m][r] = dts[1 + k * cfg.seeds : 1 + (k + 1) * cfg.seeds]
     # 4. Playworld stage two

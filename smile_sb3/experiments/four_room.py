@@ -71,7 +71,15 @@ from smile_sb3.experiments.protocol import (
     run_goal_tasks,
     task_engine,
 )
-from smile_sb3.experiments.report import grid_panel, pyplot, save_figure, write_text
+from smile_sb3.experiments.report import (
+    ci_cell,
+    ci_cells,
+    grid_panel,
+    pyplot,
+    save_figure,
+    table,
+    write_text,
+)
 from smile_sb3.experiments.runner import Backend
 from smile_sb3.experiments.settings import (
     CHOICES,
@@ -214,43 +222,37 @@ def summarise(totals: np.ndarray, seed: int) -> dict[str, Any]:
     return out
 
 
+MEAN_MAX = ("mean", "max")
+
+
 def _e4(x: float) -> str:
     return f"{x / 1e4:.3f}e4"
 
 
 def format_table(results: dict[str, Any]) -> str:
     """The markdown Table 1 (ours with 95% CIs beside the paper's) and the ratio table."""
-    s = results["summary"]
-    cfg = results["config"]
-    n_seeds = cfg["seeds"]
+    s, cfg = results["summary"], results["config"]
+    ours = [
+        [METHOD_LABELS[m], *ci_cells(r, MEAN_MAX, _e4), _e4(r["paper_mean"]), _e4(r["paper_max"])]
+        for m, r in s["methods"].items()
+    ]
+    ratios = []
+    for m in ("smile", "random"):
+        r, label = s["ratios"][m], f"{METHOD_LABELS[m].split(' ')[0]} / Q-Learning"
+        paper = [f"{r['paper_mean']:.3f}", f"{r['paper_max']:.3f}"]
+        ratios.append(
+            [label, *ci_cells(r, MEAN_MAX), *paper, f"{100 * r['per_goal_win_rate']:.1f}%"]
+        )
+    columns = ["Mean (ours)", "Max (ours)", "Mean (paper)", "Max (paper)"]
     lines = [
         f"Table 1 (Four-Room, {cfg['goals']} random goals, sum of primitive steps over the first "
-        f"{cfg['episodes']} episodes; ours: mean over {n_seeds} development seeds "
+        f"{cfg['episodes']} episodes; ours: mean over {cfg['seeds']} development seeds "
         "[95% bootstrap CI across seeds])",
         "",
-        "| Algorithm | Mean (ours) | Max (ours) | Mean (paper) | Max (paper) |",
-        "|---|---|---|---|---|",
-    ]
-    for m in METHODS:
-        r = s["methods"][m]
-        lines.append(
-            f"| {METHOD_LABELS[m]} | {_e4(r['mean'])} [{_e4(r['mean_ci'][0])}, "
-            f"{_e4(r['mean_ci'][1])}] | {_e4(r['max'])} [{_e4(r['max_ci'][0])}, "
-            f"{_e4(r['max_ci'][1])}] | {_e4(r['paper_mean'])} | {_e4(r['paper_max'])} |"
-        )
-    lines += [
+        *table(["Algorithm", *columns], ours),
         "",
-        "| Ratio | Mean (ours) | Max (ours) | Mean (paper) | Max (paper) | goals where better |",
-        "|---|---|---|---|---|---|",
+        *table(["Ratio", *columns, "goals where better"], ratios),
     ]
-    for m in ("smile", "random"):
-        r = s["ratios"][m]
-        lines.append(
-            f"| {METHOD_LABELS[m].split(' ')[0]} / Q-Learning | {r['mean']:.3f} "
-            f"[{r['mean_ci'][0]:.3f}, {r['mean_ci'][1]:.3f}] | {r['max']:.3f} "
-            f"[{r['max_ci'][0]:.3f}, {r['max_ci'][1]:.3f}] | {r['paper_mean']:.3f} | "
-            f"{r['paper_max']:.3f} | {100 * r['per_goal_win_rate']:.1f}% |"
-        )
     dt = results.get("diffusion_time")
     if dt:
         lines += [
@@ -258,16 +260,14 @@ def format_table(results: dict[str, Any]) -> str:
             "Diffusion time (Machado et al. 2017; exact; uniform random policy over available "
             "actions; mean over development seeds [min, max])",
             "",
-            "| Option set | primitive steps | decisions |",
-            "|---|---|---|",
         ]
+        rows = []
         for m in METHODS:
-            p = np.asarray(dt[m]["primitive"])
-            d = np.asarray(dt[m]["decisions"])
-            lines.append(
-                f"| {METHOD_LABELS[m]} | {p.mean():.4g} [{p.min():.4g}, {p.max():.4g}] | "
-                f"{d.mean():.4g} [{d.min():.4g}, {d.max():.4g}] |"
+            xs = [np.asarray(dt[m][unit]) for unit in ("primitive", "decisions")]
+            rows.append(
+                [METHOD_LABELS[m], *(ci_cell(x.mean(), [x.min(), x.max()], ".4g") for x in xs)]
             )
+        lines += table(["Option set", "primitive steps", "decisions"], rows)
     return "\n".join(lines) + "\n"
 
 

@@ -62,7 +62,7 @@ from smile_sb3.callbacks.development import DevelopmentCallback
 from smile_sb3.discovery import SUBGOAL_RULES
 from smile_sb3.envs.playworld import EVENT_NAMES, PlayworldEnv
 from smile_sb3.experiments.protocol import choose_engine
-from smile_sb3.experiments.report import pyplot, save_figure, write_text
+from smile_sb3.experiments.report import ci_cell, pyplot, save_figure, table, write_text
 from smile_sb3.experiments.runner import run_tasks, task_seed
 from smile_sb3.experiments.settings import (
     CHOICES,
@@ -740,9 +740,7 @@ def _plot(cfg: PlayworldConfig, runs: Sequence[dict[str, Any]], out: Path) -> li
 
 # --- summary -------------------------------------------------------------------------------------
 def _fmt(st: dict[str, Any], digits: int = 0) -> str:
-    f = f"{{:,.{digits}f}}"
-    lo, hi = st["ci95"]
-    return f"{f.format(st['mean'])} [{f.format(lo)}, {f.format(hi)}]"
+    return ci_cell(st["mean"], st["ci95"], f",.{digits}f")
 
 
 def _summary(cfg: PlayworldConfig, results: dict[str, Any], runs: Sequence[dict[str, Any]]) -> str:
@@ -772,47 +770,40 @@ def _summary(cfg: PlayworldConfig, results: dict[str, Any], runs: Sequence[dict[
         "",
         "## Stage two per task (primitive steps summed over the task's episodes)",
         "",
-        "| task | Q-learning steps | SMILe steps | Q-learning last-100 mean | "
-        f"SMILe last-100 mean | capped episodes ({cfg.episode_step_cap:,} steps), Q / SMILe |",
-        "|---|---|---|---|---|---|",
     ]
+    rows = []
     for task in cfg.tasks:
-        t = agg["tasks"][str(task)]
-        lines.append(
-            f"| {task} | {_fmt(t['q_learning']['steps'])} | {_fmt(t['smile']['steps'])} | "
-            f"{_fmt(t['q_learning']['mean_steps_last_100'], 1)} | "
-            f"{_fmt(t['smile']['mean_steps_last_100'], 1)} | "
-            f"{t['q_learning']['capped_episodes']['mean']:.1f} / "
-            f"{t['smile']['capped_episodes']['mean']:.1f} |"
-        )
-    lines += ["", "## Per seed", ""]
-    lines.append(
-        "| run | dev episodes | dev steps | skills | Q total | SMILe total | ratio | crossover "
-        "episode (task) |"
-    )
-    lines.append("|---|---|---|---|---|---|---|---|")
+        q, s = agg["tasks"][str(task)]["q_learning"], agg["tasks"][str(task)]["smile"]
+        capped = f"{q['capped_episodes']['mean']:.1f} / {s['capped_episodes']['mean']:.1f}"
+        rows.append([task, _fmt(q["steps"]), _fmt(s["steps"])])
+        rows[-1] += [_fmt(q["mean_steps_last_100"], 1), _fmt(s["mean_steps_last_100"], 1), capped]
+    header = ["task", "Q-learning steps", "SMILe steps", "Q-learning last-100 mean"]
+    header += [
+        "SMILe last-100 mean",
+        f"capped episodes ({cfg.episode_step_cap:,} steps), Q / SMILe",
+    ]
+    lines += [*table(header, rows), "", "## Per seed", ""]
+    rows = []
     for p in per:
         c = p["crossover_episode"]
-        lines.append(
-            f"| {p['run']} | {p['development_episodes']:,} | {p['development_steps']:,} | "
-            f"{p['n_skills']} | {p['q_total']:,} | {p['smile_total']:,} | "
-            f"{p['final_ratio_q_over_smile']:.2f} | "
-            f"{'none' if c is None else str(c) + ' (' + str(p['crossover_task']) + ')'} |"
-        )
+        rows.append([p["run"], f"{p['development_episodes']:,}", f"{p['development_steps']:,}"])
+        rows[-1] += [p["n_skills"], f"{p['q_total']:,}", f"{p['smile_total']:,}"]
+        rows[-1] += [f"{p['final_ratio_q_over_smile']:.2f}"]
+        rows[-1] += ["none" if c is None else f"{c} ({p['crossover_task']})"]
+    header = ["run", "dev episodes", "dev steps", "skills", "Q total", "SMILe total", "ratio"]
+    lines += table([*header, "crossover episode (task)"], rows)
     lines += ["", "## Skills (subgoals) of each seed", ""]
     for r in runs:
         lines.append(f"- run {r['run']}:")
         for sk in r["development"]["skills"]:
             lines.append(f"  {sk['skill']}. {sk['description']}")
     lines += ["", "## Events per babbling phase (mean over seeds; Fig. 5 shows run 0)", ""]
-    lines.append("| phase | seeds | skills | " + " | ".join(EVENT_NAMES) + " |")
-    lines.append("|---|---|---|" + "---|" * len(EVENT_NAMES))
-    for row in agg["babbling_event_counts"]:
-        lines.append(
-            f"| {row['phase']} | {row['seeds']} | {row['mean_skills']:.1f} | "
-            + " | ".join(f"{row['mean_counts'][ev]:.1f}" for ev in EVENT_NAMES)
-            + " |"
-        )
+    rows = [
+        [row["phase"], row["seeds"], f"{row['mean_skills']:.1f}"]
+        + [f"{row['mean_counts'][ev]:.1f}" for ev in EVENT_NAMES]
+        for row in agg["babbling_event_counts"]
+    ]
+    lines += table(["phase", "seeds", "skills", *EVENT_NAMES], rows)
     lines += [
         "",
         "## Protocol (choices that are ours)",

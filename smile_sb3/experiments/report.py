@@ -8,23 +8,36 @@ matplotlib without a display (:func:`pyplot`), a figure written and closed
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["ci_cell", "grid_panel", "pyplot", "save_figure", "table", "write_text"]
+__all__ = ["ci_cell", "ci_cells", "grid_panel", "pyplot", "save_figure", "table", "write_text"]
 
 
-def ci_cell(value: float, ci: Sequence[float], spec: str = ".3f") -> str:
-    """``value [low, high]`` with the format ``spec``.
+def ci_cell(value: float, ci: Sequence[float], spec: str | Callable[[float], str] = ".3f") -> str:
+    """``value [low, high]``, each formatted with ``spec`` (a format spec or a function).
 
     Example:
-        >>> ci_cell(0.5, [0.25, 0.75])
-        '0.500 [0.250, 0.750]'
+        >>> ci_cell(0.5, [0.25, 0.75]), ci_cell(2.0, [1.0, 3.0], lambda x: f"{x:g}x")
+        ('0.500 [0.250, 0.750]', '2x [1x, 3x]')
     """
-    return f"{value:{spec}} [{ci[0]:{spec}}, {ci[1]:{spec}}]"
+    f = spec if callable(spec) else lambda x: f"{x:{spec}}"
+    return f"{f(value)} [{f(ci[0])}, {f(ci[1])}]"
+
+
+def ci_cells(
+    row: Mapping[str, Any], keys: Iterable[str], spec: str | Callable[[float], str] = ".3f"
+) -> list[str]:
+    """:func:`ci_cell` of ``row[k]`` and its interval ``row[k + "_ci"]`` for each ``k`` of ``keys``.
+
+    Example:
+        >>> ci_cells({"mean": 1.0, "mean_ci": [0.5, 2.0]}, ["mean"], ".1f")
+        ['1.0 [0.5, 2.0]']
+    """
+    return [ci_cell(row[k], row[f"{k}_ci"], spec) for k in keys]
 
 
 def table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> list[str]:

@@ -66,7 +66,7 @@ from smile_sb3.experiments.protocol import (
     run_goal_tasks,
     task_engine,
 )
-from smile_sb3.experiments.report import pyplot, write_text
+from smile_sb3.experiments.report import ci_cells, pyplot, table, write_text
 from smile_sb3.experiments.runner import BACKENDS, Backend
 from smile_sb3.experiments.settings import (
     CHOICES,
@@ -119,7 +119,6 @@ LEARNERS: dict[str, dict[str, Any]] = {
 INITIATIONS = {"most_visited": "learned", "all": "all"}
 """``initiations`` factor -> ``FourRoomConfig.initiation``."""
 TERMINATIONS = ("subgoal", "learned")
-_Q = Q
 
 
 @dataclass
@@ -396,9 +395,7 @@ def _phase(
     }
 
     def task_of(m: str, c: dict[str, Any], method: str, d: int, gi: int) -> tuple[Any, ...]:
-        sk = (
-            None if method == _Q else (m, method, c["termination"], c["skills"], c["initiation"], d)
-        )
+        sk = None if method == Q else (m, method, c["termination"], c["skills"], c["initiation"], d)
         return (m, method, sk, c["learner"], c["epsilon"], d, gi)
 
     index: dict[tuple[Any, ...], int] = {}
@@ -517,7 +514,7 @@ def goal_breakdown(
         dev = ph["development"][f"{m}|term={conf['termination']}|skills={conf['skills']}"]
         dist = shortest_paths(m)
         goals = np.asarray(ph["goals"][m], dtype=np.int64)
-        q = np.asarray(per["totals"][_Q], dtype=np.float64)
+        q = np.asarray(per["totals"][Q], dtype=np.float64)
         s = np.asarray(per["totals"]["smile"], dtype=np.float64)
         near = np.stack(
             [
@@ -568,14 +565,21 @@ def format_breakdown(results: dict[str, Any], phase: str, name: str) -> str:
             f"#### {m} (Q-learning total per seed {r['q_total_per_seed']:.4g} steps; SMILe - Q "
             f"{r['net_per_seed']:+.4g})",
             "",
-            "| distance to nearest subgoal | share of tasks | SMILe/Q (sums) | wins | net steps |",
-            "|---|---|---|---|---|",
         ]
-        for row in r["bins"]:
-            lines.append(
-                f"| {row['distance']} | {100 * row['tasks']:.1f}% | {row['ratio']:.3f} | "
-                f"{100 * row['wins']:.1f}% | {row['net']:+.4g} |"
-            )
+        rows = []
+        for x in r["bins"]:
+            share, wins = f"{100 * x['tasks']:.1f}%", f"{100 * x['wins']:.1f}%"
+            rows.append([x["distance"], share, f"{x['ratio']:.3f}", wins, f"{x['net']:+.4g}"])
+        lines += table(
+            [
+                "distance to nearest subgoal",
+                "share of tasks",
+                "SMILe/Q (sums)",
+                "wins",
+                "net steps",
+            ],
+            rows,
+        )
         lines += [
             "",
             "Costliest SMILe goal of each seed (the max column): distance to the nearest subgoal "
@@ -650,12 +654,16 @@ def heatmap(results: dict[str, Any], path: str | Path, phase: str = "selection")
 
 
 # --- report --------------------------------------------------------------------------------------
-def _ratio(r: dict[str, Any], key: str) -> str:
-    lo, hi = r[f"ratio_{key}_ci"]
-    return f"{r[f'ratio_{key}']:.3f} [{lo:.3f}, {hi:.3f}]"
+def _ratios(res: dict[str, Any]) -> list[str]:
+    """SMILe/Q mean and max, Random/Q mean and max of one summary, with their intervals."""
+    s = res["summary"]
+    return [*ci_cells(s["smile"], RATIOS), *ci_cells(s["random"], RATIOS)]
 
 
+RATIOS = ("ratio_mean", "ratio_max")
 _FACTORS = ("learner", "epsilon", "initiation", "termination", "skills")
+RATIO_COLUMNS = ("SMILe/Q mean", "SMILe/Q max", "Random/Q mean", "Random/Q max")
+CURVE_KEYS = ("episode_1", "episodes_2_10", "last_10")
 
 
 def one_factor_at_a_time(results: dict[str, Any], name: str, phase: str = "selection") -> str:
@@ -680,26 +688,16 @@ def one_factor_at_a_time(results: dict[str, Any], name: str, phase: str = "selec
         ['| skills = 2', 'm', '0.900 [0.900, 0.900]']
     """
     confs = {c["name"]: c for c in results["configurations"]}
-    table = results[phase]["configurations"]
+    done = results[phase]["configurations"]
     base = confs[name]
     rows = [("(the configuration)", name)]
     for f in _FACTORS:
         for n, c in confs.items():
-            if n in table and c[f] != base[f] and all(c[g] == base[g] for g in _FACTORS if g != f):
+            if n in done and c[f] != base[f] and all(c[g] == base[g] for g in _FACTORS if g != f):
                 v = f"{c[f]:g}" if isinstance(c[f], float) else str(c[f])
                 rows.append((f"{f} = {v}", n))
-    lines = [
-        "| change | map | SMILe/Q mean | SMILe/Q max | Random/Q mean | Random/Q max |",
-        "|---|---|---|---|---|---|",
-    ]
-    for label, n in rows:
-        for m, res in table[n].items():
-            s, r = res["summary"]["smile"], res["summary"]["random"]
-            lines.append(
-                f"| {label} | {m} | {_ratio(s, 'mean')} | {_ratio(s, 'max')} | "
-                f"{_ratio(r, 'mean')} | {_ratio(r, 'max')} |"
-            )
-    return "\n".join(lines) + "\n"
+    out = [[label, m, *_ratios(res)] for label, n in rows for m, res in done[n].items()]
+    return "\n".join(table(["change", "map", *RATIO_COLUMNS], out)) + "\n"
 
 
 def format_tables(results: dict[str, Any]) -> str:
@@ -717,26 +715,15 @@ def format_tables(results: dict[str, Any]) -> str:
     ]
 
     def block(title: str, confs: dict[str, Any], names: list[str]) -> None:
-        nonlocal lines
-        lines += ["", f"### {title}", ""]
-        lines += [
-            "| Configuration | Map | SMILe/Q mean | SMILe/Q max | Random/Q mean | Random/Q max | "
-            "wins | ep 1 | ep 2-10 | last 10 |",
-            "|---|---|---|---|---|---|---|---|---|---|",
-        ]
+        rows = []
         for name in names:
             for m, res in confs[name].items():
-                s, r, cu = res["summary"]["smile"], res["summary"]["random"], res["curves"]
-                cur = [
-                    f"{cu['smile'][k]:.0f} / {cu[_Q][k]:.0f}"
-                    for k in ("episode_1", "episodes_2_10", "last_10")
-                ]
-                lines.append(
-                    f"| {name} | {m} | {_ratio(s, 'mean')} | {_ratio(s, 'max')} | "
-                    f"{_ratio(r, 'mean')} | {_ratio(r, 'max')} | {100 * s['win_rate']:.1f}% | "
-                    + " | ".join(cur)
-                    + " |"
-                )
+                cu = res["curves"]
+                cur = [f"{cu['smile'][k]:.0f} / {cu[Q][k]:.0f}" for k in CURVE_KEYS]
+                wins = f"{100 * res['summary']['smile']['win_rate']:.1f}%"
+                rows.append([name, m, *_ratios(res), wins, *cur])
+        header = ["Configuration", "Map", *RATIO_COLUMNS, "wins", "ep 1", "ep 2-10", "last 10"]
+        lines.extend(["", f"### {title}", "", *table(header, rows)])
 
     block(
         f"Evaluation set (base seed {cfg['evaluation_seed']})",
@@ -751,11 +738,12 @@ def format_tables(results: dict[str, Any]) -> str:
     for phase in ("evaluation", "selection"):
         dev = results[phase]["development"]
         lines += ["", f"Development, {phase} set (SMILe options per seed; flattened: seeds)", ""]
-        lines += ["| Development key | options per seed | flattened |", "|---|---|---|"]
-        for key, rows in dev.items():
-            n = [len(r["smile_subgoals"]) for r in rows]
-            flat = sum(bool(r["flattened"]) for r in rows)
-            lines.append(f"| {key} | {', '.join(map(str, n))} | {flat} of {len(rows)} |")
+        rows = []
+        for key, runs in dev.items():
+            flat = sum(bool(r["flattened"]) for r in runs)
+            n = ", ".join(str(len(r["smile_subgoals"])) for r in runs)
+            rows.append([key, n, f"{flat} of {len(runs)}"])
+        lines += table(["Development key", "options per seed", "flattened"], rows)
     return "\n".join(lines) + "\n"
 
 
