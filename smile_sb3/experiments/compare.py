@@ -165,27 +165,11 @@ class CompareConfig(
 
     def four_room(self, map_name: str, learner: str, rule: str = "smile") -> fr.FourRoomConfig:
         """The Table 1 configuration of one map, learner preset and subgoal rule."""
-        kw: dict[str, Any] = {
-            "goals": self.goals,
-            "seeds": self.seeds,
-            "seed": self.seed,
-            "episodes": self.episodes,
-            "skills": self.skills,
-            "map": map_name,
-            "babbling_episodes": self.babbling_episodes,
-            "acquisition_episodes": self.acquisition_episodes,
-            "subgoal_rule": rule,
-            "density_runs": self.seeds,
-            "engine": self.engine,
-            "progress": False,
-            "figures": False,
-            # the paper's termination for every rule: the rules are compared here, the
-            # terminations in `reproduce sweep`
-            "option_termination": "subgoal",
-        }
-        kw.update(self.four_room_kwargs)
-        kw.update(LEARNER_PRESETS[learner])
-        return fr.FourRoomConfig(**kw)
+        # the paper's termination for every rule: the rules are compared here, the terminations
+        # in `reproduce sweep`
+        fixed = {"subgoal_rule": rule, "density_runs": self.seeds, "option_termination": "subgoal"}
+        preset = LEARNER_PRESETS[learner]
+        return fr.FourRoomConfig.of_map(self, map_name, self.seed, self.skills, fixed, preset)
 
     def results_config(self) -> dict[str, Any]:
         d = results_config(self, ("jobs", "out", "progress", "figures"))

@@ -50,6 +50,7 @@ from __future__ import annotations
 import json
 import time
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
@@ -185,6 +186,35 @@ class FourRoomConfig(ProtocolSettings, RunSettings, FigureSettings, DiffusionSet
     def results_config(self) -> dict[str, Any]:
         """The fields that determine the results (``jobs``, ``out``, ``progress`` do not)."""
         return results_config(self, ("jobs", "out", "progress", "figures"))
+
+    @classmethod
+    def of_map(
+        cls,
+        source: Any,
+        map_name: str,
+        seed: int,
+        skills: int,
+        fixed: Mapping[str, Any],
+        overrides: Mapping[str, Any],
+    ) -> FourRoomConfig:
+        """The Table 1 configuration of one map of an experiment that runs the protocol on
+        several (``source``: its goals, budget, ``engine`` and ``four_room_kwargs``), with no
+        progress bars nor figures; ``fixed``, then ``source.four_room_kwargs``, then
+        ``overrides`` replace fields, in that order."""
+        kw: dict[str, Any] = {
+            "goals": source.goals,
+            "seeds": source.seeds,
+            "seed": seed,
+            "episodes": source.episodes,
+            "skills": skills,
+            "map": map_name,
+            "babbling_episodes": source.babbling_episodes,
+            "acquisition_episodes": source.acquisition_episodes,
+            "engine": source.engine,
+            "progress": False,
+            "figures": False,
+        }
+        return cls(**{**kw, **fixed, **source.four_room_kwargs, **overrides})
 
 
 # --- aggregation -------------------------------------------------------------------------------

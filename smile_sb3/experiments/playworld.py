@@ -61,7 +61,7 @@ from gymnasium.wrappers import TimeLimit
 from smile_sb3.callbacks.development import DevelopmentCallback
 from smile_sb3.discovery import SUBGOAL_RULES
 from smile_sb3.envs.playworld import EVENT_NAMES, PlayworldEnv
-from smile_sb3.experiments.protocol import choose_engine
+from smile_sb3.experiments.protocol import choose_engine, development_steps
 from smile_sb3.experiments.report import ci_cell, pyplot, save_figure, table, write_text
 from smile_sb3.experiments.runner import run_tasks, task_seed
 from smile_sb3.experiments.settings import (
@@ -422,10 +422,7 @@ def run_seed(task: tuple[PlayworldConfig, int]) -> dict[str, Any]:
     options = agent.options
     dev_lengths = [n for ph in phases for n in ph["episode_lengths"]]
     dev_steps = int(sum(ph["primitive_steps"] for ph in phases))
-    rec_steps = sum(
-        int(r.steps.get("babbling_primitive", 0)) + int(r.steps.get("acquisition_primitive", 0))
-        for r in agent.records
-    )
+    rec_steps = development_steps(agent.records)
     if rec_steps != dev_steps:  # pragma: no cover (the two counts are of the same steps)
         raise RuntimeError(
             f"development step counts disagree: log {dev_steps}, records {rec_steps}"

@@ -57,6 +57,7 @@ __all__ = [
     "develop_random",
     "develop_smile",
     "development_engines",
+    "development_steps",
     "diffusion_of",
     "draw_goals",
     "goal_world",
@@ -229,25 +230,42 @@ def develop_smile(cfg: ProtocolSettings, dev: int, until_flat: bool = False) -> 
         options = agent.develop(None, max_skills=cfg.skills)
     else:
         options = agent.develop(cfg.skills)
-    steps = sum(
-        r.steps.get("babbling_primitive", 0) + r.steps.get("acquisition_primitive", 0)
-        for r in agent.records
-    )
+    steps = development_steps(agent.records)
     agents = [agent]
     if cfg.acquisition_start == "uniform":  # keep the subgoals, re-learn the options
         again, more = acquire_in_sequence(cfg, options.subgoals, KEY_REACQUIRE, dev)
         options = again.options
         steps += more
         agents.append(again)
-    options = apply_initiation(cfg, options)
+    repeated = [r.repeated_babbling for r in agent.records]
+    return _record_of(dev, agents, apply_initiation(cfg, options), agent.flattened, steps, repeated)
+
+
+def development_steps(records: Iterable[Any]) -> int:
+    """The primitive steps of SMILe's babbling and acquisition in ``records``."""
+    return sum(
+        int(r.steps.get("babbling_primitive", 0)) + int(r.steps.get("acquisition_primitive", 0))
+        for r in records
+    )
+
+
+def _record_of(
+    dev: int,
+    agents: Sequence[SMILe],
+    options: OptionSet,
+    flattened: bool,
+    steps: int,
+    repeated_babbling: list[int],
+) -> dict[str, Any]:
+    """The record of one development run (see :func:`develop_smile`)."""
     return {
         "dev": dev,
-        "seed": agent.seed,
+        "seed": agents[0].seed,
         "subgoals": options.subgoals,
         "initiation_sizes": [int(o.initiation.sum()) for o in options],
-        "flattened": agent.flattened,
+        "flattened": flattened,
         "primitive_steps": int(steps),
-        "repeated_babbling": [r.repeated_babbling for r in agent.records],
+        "repeated_babbling": repeated_babbling,
         "engines": phase_engines(agents),
         "options": options.to_bytes().hex(),
     }
@@ -266,16 +284,17 @@ def phase_engines(agents: Sequence[SMILe]) -> dict[str, Any]:
         >>> phase_engines([a])
         {'babbling': 'python', 'reason': None}
     """
-    used: dict[str, set[str]] = {}
-    for a in agents:
-        for rec in a.records:
-            for phase, eng in rec.engines.items():
-                used.setdefault(phase, set()).add(eng)
-    out: dict[str, Any] = {
-        phase: next(iter(e)) if len(e) == 1 else "mixed" for phase, e in sorted(used.items())
-    }
+    out: dict[str, Any] = _merged(p for a in agents for r in a.records for p in r.engines.items())
     out["reason"] = next((a.engine_reason for a in agents if a.engine_reason), None)
     return out
+
+
+def _merged(pairs: Iterable[tuple[str, str]]) -> dict[str, str]:
+    """Per phase of the ``(phase, engine)`` pairs: its one engine, or ``"mixed"``."""
+    used: dict[str, set[str]] = {}
+    for phase, eng in pairs:
+        used.setdefault(phase, set()).add(eng)
+    return {p: next(iter(e)) if len(e) == 1 else "mixed" for p, e in sorted(used.items())}
 
 
 def development_engines(
@@ -298,15 +317,9 @@ def development_engines(
         {'requested': 'compiled', 'used': 'compiled', 'phases': {'acquisition': 'compiled', \
 'babbling': 'compiled'}, 'reason': None}
     """
-    used: dict[str, set[str]] = {}
-    reason = None
-    for run in runs:
-        for phase, eng in run["engines"].items():
-            if phase == "reason":
-                reason = reason or eng
-            else:
-                used.setdefault(phase, set()).add(eng)
-    phases = {p: next(iter(e)) if len(e) == 1 else "mixed" for p, e in sorted(used.items())}
+    runs = list(runs)
+    phases = _merged(p for run in runs for p in run["engines"].items() if p[0] != "reason")
+    reason = next((r["engines"]["reason"] for r in runs if r["engines"].get("reason")), None)
     values = set(phases.values())
     result = {
         "requested": check_engine(requested),
@@ -336,18 +349,7 @@ def develop_random(cfg: ProtocolSettings, dev: int) -> dict[str, Any]:
     rng = np.random.default_rng(task_seed(cfg.seed, KEY_RANDOM_SUBGOALS, dev))
     subgoals = rng.choice(free_goals(cfg, env), size=cfg.skills, replace=False)
     agent, steps = acquire_in_sequence(cfg, subgoals.tolist(), KEY_DEV_RANDOM, dev)
-    apply_initiation(cfg, agent.options)
-    return {
-        "dev": dev,
-        "seed": agent.seed,
-        "subgoals": agent.options.subgoals,
-        "initiation_sizes": [int(o.initiation.sum()) for o in agent.options],
-        "flattened": False,
-        "primitive_steps": int(steps),
-        "repeated_babbling": [],
-        "engines": phase_engines([agent]),
-        "options": agent.options.to_bytes().hex(),
-    }
+    return _record_of(dev, [agent], apply_initiation(cfg, agent.options), False, steps, [])
 
 
 def apply_initiation(cfg: ProtocolSettings, options: OptionSet) -> OptionSet:

@@ -253,31 +253,15 @@ class SweepConfig(MapsSettings, BudgetSettings, GoalSettings, RunSettings, Figur
 
         Development uses ``initiation="learned"``: the ``all`` rule is applied afterwards.
         """
-        kw: dict[str, Any] = {
-            "goals": self.goals,
-            "seeds": self.seeds,
-            "seed": seed,
-            "episodes": self.episodes,
-            "skills": self.max_skills if skills == "flat" else int(skills),
-            "map": map_name,
-            "babbling_episodes": self.babbling_episodes,
-            "acquisition_episodes": self.acquisition_episodes,
-            "engine": self.engine,
-            "progress": False,
-            "figures": False,
-            "diffusion": False,
+        rate = self.development_exploration_rate  # SMILe's, in development
+        smile_kw = {"exploration_rate": rate, "option_termination": termination}
+        over = {
+            **LEARNERS[learner],
+            "exploration_rate": rate if epsilon is None else float(epsilon),
         }
-        kw.update(self.four_room_kwargs)
-        kw.update(LEARNERS[learner])
-        kw["exploration_rate"] = (
-            self.development_exploration_rate if epsilon is None else float(epsilon)
-        )
-        kw["smile_kwargs"] = {
-            **kw.get("smile_kwargs", {}),
-            "exploration_rate": self.development_exploration_rate,
-            "option_termination": termination,
-        }
-        return fr.FourRoomConfig(**kw)
+        over["smile_kwargs"] = {**self.four_room_kwargs.get("smile_kwargs", {}), **smile_kw}
+        n = self.max_skills if skills == "flat" else int(skills)
+        return fr.FourRoomConfig.of_map(self, map_name, seed, n, {"diffusion": False}, over)
 
     def results_config(self) -> dict[str, Any]:
         drop = ("jobs", "out", "progress", "backend", "address", "figures", "report_only")
