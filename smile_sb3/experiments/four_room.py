@@ -1,44 +1,26 @@
 """Four-Room, SMILe §4.1: Table 1 (learning steps over random goals), Fig. 3 (subgoal density).
 
-Protocol (paper §4.1; `shared/ENVIRONMENTS.md`, "Table 1 protocol"):
+The Table 1 protocol (paper §4.1; `shared/ENVIRONMENTS.md`), run on
+:mod:`~smile_sb3.experiments.protocol`:
 
-1. *Development.* For each development seed, SMILe develops ``skills`` (4) options on the
-   task-free Four-Room (``SMILe(env, seed=...)`` with its defaults). The *Random* baseline draws
-   ``skills`` distinct random goal states and learns an option to each with the same
-   acquisition procedure and budget: ``SMILe.acquire(subgoal, seed, record)`` of a fresh SMILe
-   instance, the options added in sequence, so that a later random option can call the earlier
-   ones exactly as SMILe's options can. Random options skip babbling and motivating (they need
-   no model), and their initiation sets follow SMILe's rule (the most visited states of their
-   own acquisition phase).
-2. *Tasks.* ``goals`` goal states are drawn once (uniform over the free cells other than the
-   start; shared by all methods and development seeds). For each development seed, goal and
-   method -- Q-learning with primitives (``q_learning``), with primitives + the random options
-   (``random``), with primitives + the SMILe options (``smile``) -- a fresh
-   :class:`~smile_sb3.OptionQLearning` learns from scratch for ``episodes`` (100) episodes
-   from the start corner on ``OptionsWrapper(TimeLimit(FourRoomEnv(goal=g), step_cap))``; the
-   sum of primitive steps over the episodes is recorded. The learner has
-   ``OptionQLearning``'s defaults (interruption, intra-option learning, primitive-first ties);
-   ``paper_literal=True`` (``--paper-literal``) gives the paper's SMDP Q-learning with random
-   ties and, with ``option_termination="auto"`` (the default), options that stop only at their
-   subgoal (otherwise ``"learned"``, SMILe's default);
-   ``benchmarks/results/four_room_paper_literal`` and ``benchmarks/results/four_room`` hold the
-   two. With
-   ``engine="compiled"`` (the default) the same learner runs on the compiled engine
-   (:mod:`smile_sb3.engine`, the task's ``TabularWorld`` and the options as arrays), in batches
-   of tasks per worker process: the same distribution of results, about 50 times faster;
-   ``engine="python"`` runs the reference. The engine covers development too: SMILe's
-   babbling and acquisition and the Random options' acquisition run on the engine
-   (``SMILe(engine="auto")``; with ``acquisition_start="uniform"`` from a uniform-start
-   world) or, with ``engine="python"``, on the wrappers (``SMILe(engine="python")``, the
-   results of before the engine developed); ``results.json``'s ``engines`` says which engine
-   each stage (``development``, ``tasks``) used.
-3. *Report.* Mean and max over goals per development seed; the mean over seeds with a 95%
-   bootstrap CI across seeds, the paper's numbers beside them, and the ratios to Q-learning;
-   Fig. 3 (subgoal density over ``density_runs`` development runs) and learning curves.
-   Also the exact diffusion time (Machado et al. 2017) of each option set.
+1. *Development.* Per development seed, SMILe develops ``skills`` (4) options on the task-free
+   Four-Room; the *Random* baseline learns options to ``skills`` distinct random goal states with
+   SMILe's own acquisition (``SMILe.acquire``: the same procedure, budget and initiation-set
+   rule, no babbling), added in sequence so that a later option can call the earlier ones.
+2. *Tasks.* ``goals`` goal states, drawn once and shared by every method and seed. Per seed, goal
+   and method (Q-learning with primitives; with primitives + the Random options; with primitives
+   + the SMILe options) a fresh task learner learns from scratch for ``episodes`` (100) episodes
+   from the start corner; the cost is the sum of its primitive steps. ``--paper-literal``: the
+   paper's SMDP Q-learning with random ties and, with ``option_termination="auto"``, options
+   that stop only at their subgoal (``benchmarks/results/four_room_paper_literal``; the
+   defaults: ``benchmarks/results/four_room``). ``--engine`` runs both stages on the compiled
+   engine (the default) or the Python reference; ``results.json``'s ``engines`` says which ran.
+3. *Report.* Per seed the mean and max over goals; the mean over seeds with a 95% bootstrap CI
+   across seeds, beside the paper's numbers, and the ratios to Q-learning; Fig. 3 (subgoal
+   density over ``density_runs`` development runs), learning curves, and the exact diffusion
+   time (Machado et al. 2017) of each option set.
 
-Every task is seeded from ``(seed, development seed, goal index, method)`` by
-``np.random.SeedSequence``, so results are identical whatever ``jobs`` is.
+Every task is seeded by what it is (``task_seed``), so results are identical whatever ``jobs``.
 
 Command line::
 

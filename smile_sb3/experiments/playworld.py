@@ -154,19 +154,12 @@ class PlayworldConfig(BudgetSettings, TaskLearnerSettings, SkillSettings, RunSet
 
     def validate(self) -> None:
         """Raise ``ValueError`` (one line, naming the field) on an invalid value."""
-        positive = {
-            "seeds": self.seeds,
-            "development_episode_steps": self.development_episode_steps,
-            "babbling_episodes": self.babbling_episodes,
-            "babbling_episode_steps": self.babbling_episode_steps,
-            "acquisition_episodes": self.acquisition_episodes,
-            "acquisition_episode_steps": self.acquisition_episode_steps,
-            "max_option_steps": self.max_option_steps,
-            "task_episodes": self.task_episodes,
-            "episode_step_cap": self.episode_step_cap,
-            "smooth": self.smooth,
-        }
-        for name, v in positive.items():
+        for name in (
+            *("seeds", "development_episode_steps", "babbling_episodes", "babbling_episode_steps"),
+            *("acquisition_episodes", "acquisition_episode_steps", "max_option_steps"),
+            *("task_episodes", "episode_step_cap", "smooth"),
+        ):
+            v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise ValueError(f"{name} must be a positive int, got {v!r}")
         if self.option_rule not in ("smile", "learned"):
@@ -574,13 +567,8 @@ def analyse(cfg: PlayworldConfig, runs: Sequence[dict[str, Any]]) -> dict[str, A
     agg["tasks"] = {
         str(task): {
             learner: {
-                "steps": seed_stat([p["tasks"][str(task)][learner]["steps"] for p in per_seed], 0),
-                "mean_steps_last_100": seed_stat(
-                    [p["tasks"][str(task)][learner]["mean_steps_last_100"] for p in per_seed], 0
-                ),
-                "capped_episodes": seed_stat(
-                    [p["tasks"][str(task)][learner]["capped_episodes"] for p in per_seed], 0
-                ),
+                key: seed_stat([p["tasks"][str(task)][learner][key] for p in per_seed], 0)
+                for key in ("steps", "mean_steps_last_100", "capped_episodes")
             }
             for learner in LEARNERS
         }

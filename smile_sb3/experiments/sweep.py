@@ -49,7 +49,7 @@ import dataclasses
 import itertools
 import json
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
@@ -119,6 +119,7 @@ LEARNERS: dict[str, dict[str, Any]] = {
 INITIATIONS = {"most_visited": "learned", "all": "all"}
 """``initiations`` factor -> ``FourRoomConfig.initiation``."""
 TERMINATIONS = ("subgoal", "learned")
+_FACTORS = ("learner", "epsilon", "initiation", "termination", "skills")
 
 
 @dataclass
@@ -182,39 +183,30 @@ class SweepConfig(MapsSettings, BudgetSettings, GoalSettings, RunSettings, Figur
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first bad field."""
 
-        def choice(name: str, values: tuple[str, ...], allowed: Sequence[str]) -> None:
-            if (
-                not values
-                or any(v not in allowed for v in values)
-                or len(set(values)) < len(values)
-            ):
+        def distinct(
+            name: str, values: Sequence[Any], ok: Callable[[Any], bool], what: str
+        ) -> None:
+            if not values or not all(map(ok, values)) or len(set(values)) < len(values):
                 raise ValueError(
-                    f"{name} must be a comma-separated list of distinct values from "
-                    f"{', '.join(allowed)}, got {getattr(self, name)!r}"
+                    f"{name} must be a comma-separated list of distinct {what}, got "
+                    f"{getattr(self, name)!r}"
                 )
 
-        choice("learners", self.learner_list(), tuple(LEARNERS))
-        choice("initiations", self.initiation_list(), tuple(INITIATIONS))
-        choice("terminations", self.termination_list(), TERMINATIONS)
+        for name, allowed in (
+            ("learners", tuple(LEARNERS)),
+            ("initiations", tuple(INITIATIONS)),
+            ("terminations", TERMINATIONS),
+        ):
+            values = split_list(getattr(self, name))
+            distinct(name, values, allowed.__contains__, f"values from {', '.join(allowed)}")
         try:
             eps = self.epsilon_list()
         except ValueError:
             eps = ()
-        if not eps or any(not 0.0 <= e <= 1.0 for e in eps) or len(set(eps)) < len(eps):
-            raise ValueError(
-                "epsilons must be a comma-separated list of distinct numbers in [0, 1], got "
-                f"{self.epsilons!r}"
-            )
+        distinct("epsilons", eps, lambda e: 0.0 <= e <= 1.0, "numbers in [0, 1]")
         sk = self.skills_list()
-        if (
-            not sk
-            or any(s != "flat" and not (s.isdigit() and int(s) >= 1) for s in sk)
-            or len(set(sk)) < len(sk)
-        ):
-            raise ValueError(
-                "skills must be a comma-separated list of distinct integers >= 1 or 'flat', got "
-                f"{self.skills!r}"
-            )
+        ok = lambda s: s == "flat" or (s.isdigit() and int(s) >= 1)  # noqa: E731
+        distinct("skills", sk, ok, "integers >= 1 or 'flat'")
         maps = self.map_list()
         if not maps or len(set(maps)) < len(maps):
             raise ValueError(f"maps must name distinct Four-Room maps, got {self.maps!r}")
@@ -281,25 +273,12 @@ def configurations(cfg: SweepConfig) -> list[dict[str, Any]]:
         smdp|eps=0.2|init=all|term=subgoal|skills=4
         smdp|eps=0.2|init=all|term=subgoal|skills=flat
     """
+    factors = (cfg.learner_list(), cfg.epsilon_list(), cfg.initiation_list())
     out = []
-    for learner, eps, init, term, sk in itertools.product(
-        cfg.learner_list(),
-        cfg.epsilon_list(),
-        cfg.initiation_list(),
-        cfg.termination_list(),
-        cfg.skills_list(),
-    ):
+    for combo in itertools.product(*factors, cfg.termination_list(), cfg.skills_list()):
+        learner, eps, init, term, sk = combo
         name = f"{learner}|eps={eps:g}|init={init}|term={term}|skills={sk}"
-        out.append(
-            {
-                "name": name,
-                "learner": learner,
-                "epsilon": eps,
-                "initiation": init,
-                "termination": term,
-                "skills": sk,
-            }
-        )
+        out.append({"name": name, **dict(zip(_FACTORS, combo))})
     return out
 
 
@@ -645,7 +624,6 @@ def _ratios(res: dict[str, Any]) -> list[str]:
 
 
 RATIOS = ("ratio_mean", "ratio_max")
-_FACTORS = ("learner", "epsilon", "initiation", "termination", "skills")
 RATIO_COLUMNS = ("SMILe/Q mean", "SMILe/Q max", "Random/Q mean", "Random/Q max")
 CURVE_KEYS = ("episode_1", "episodes_2_10", "last_10")
 
