@@ -1,14 +1,6 @@
-"""Deprecated: the helpers that lived here moved to the protocol's rooms.
-
-- :mod:`~smile_sb3.experiments.settings`: ``check_jobs``, ``task_learner_kwargs``,
-  ``dataclass_field_docs``, ``add_dataclass_args``, ``dataclass_from_args``;
-- :mod:`~smile_sb3.experiments.runner`: ``task_seed``, ``run_tasks``;
-- :mod:`~smile_sb3.experiments.stats`: ``bootstrap_ci``;
-- :mod:`~smile_sb3.experiments.analysis`: ``OptionModel``, ``DecisionModel``,
-  ``option_models``, ``decision_model``, ``mean_first_passage_times``, ``diffusion_times``,
-  ``diffusion_time``.
-
-Their old names still resolve here, with a ``DeprecationWarning``.
+"""Deprecated: the helpers that lived here moved to the protocol's rooms (``settings``,
+``runner``, ``stats``, ``analysis``; ``_ROOMS`` below says which went where). Their old names still
+resolve here, with a ``DeprecationWarning``.
 """
 
 from __future__ import annotations

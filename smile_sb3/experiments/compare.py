@@ -28,7 +28,6 @@ Outputs in ``--out``: ``results.json`` (deterministic: identical for every ``--j
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -53,6 +52,7 @@ from smile_sb3.experiments.report import (
     pyplot,
     save_figure,
     table,
+    write_json,
     write_text,
 )
 from smile_sb3.experiments.runner import Backend
@@ -394,7 +394,7 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
     if cfg.figures:
         plot_subgoals(results, out / "subgoals.png")
     write_text(out / "table.md", format_tables(results))
-    atomic_write_bytes(out / "results.json", json.dumps(results, indent=1).encode())
+    write_json(out / "results.json", results)
     timing = {
         "jobs": jobs,
         "wall_s": t_end - t0,
@@ -402,7 +402,7 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
         "tasks_s": t_tasks - t_dev,
         "playworld_s": t_end - t_pw0,
     }
-    atomic_write_bytes(out / "timing.json", json.dumps(timing, indent=1).encode())
+    write_json(out / "timing.json", timing)
     results["timing"] = timing
     return results
 

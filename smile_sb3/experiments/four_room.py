@@ -61,6 +61,7 @@ from smile_sb3.experiments.report import (
     pyplot,
     save_figure,
     table,
+    write_json,
     write_text,
 )
 from smile_sb3.experiments.runner import Backend
@@ -478,8 +479,8 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
         "total_primitive_steps_per_s": (task_steps + dev_steps) / max(t_end - t_start, 1e-9),
     }
     write_text(out / "table.md", format_table(results))
-    atomic_write_bytes(out / "results.json", json.dumps(results, indent=1).encode())
-    atomic_write_bytes(out / "timing.json", (json.dumps(timing, indent=1) + "\n").encode())
+    write_json(out / "results.json", results)
+    write_json(out / "timing.json", timing, newline=True)
     return results
 
 

@@ -46,7 +46,6 @@ event], ...]}}``), ``fig6_steps_per_episode.png``,
 from __future__ import annotations
 
 import argparse
-import json
 import time
 import warnings
 from collections.abc import Sequence
@@ -62,7 +61,7 @@ from smile_sb3.callbacks.development import DevelopmentCallback
 from smile_sb3.discovery import SUBGOAL_RULES
 from smile_sb3.envs.playworld import EVENT_NAMES, PlayworldEnv
 from smile_sb3.experiments.protocol import choose_engine, development_steps
-from smile_sb3.experiments.report import ci_cell, pyplot, save_figure, table, write_text
+from smile_sb3.experiments.report import ci_cell, pyplot, save_figure, table, write_json, write_text
 from smile_sb3.experiments.runner import run_tasks, task_seed
 from smile_sb3.experiments.settings import (
     CHOICES,
@@ -882,9 +881,9 @@ def run(cfg: PlayworldConfig) -> dict[str, Any]:
             for r in runs
         ],
     }
-    atomic_write_bytes(out / "results.json", (json.dumps(results, indent=1) + "\n").encode())
+    write_json(out / "results.json", results, newline=True)
     timelines = {str(r["run"]): r["development"]["fig5_timelines"] for r in runs}
-    atomic_write_bytes(out / "fig5_timelines.json", (json.dumps(timelines) + "\n").encode())
+    write_json(out / "fig5_timelines.json", timelines, indent=None, newline=True)
     arrays: dict[str, np.ndarray] = {
         "development_steps": np.asarray([r["development"]["primitive_steps"] for r in runs]),
     }
@@ -904,7 +903,7 @@ def run(cfg: PlayworldConfig) -> dict[str, Any]:
         "jobs": check_jobs(cfg.jobs),
         "per_run": seconds,
     }
-    atomic_write_bytes(out / "timing.json", (json.dumps(timing, indent=1) + "\n").encode())
+    write_json(out / "timing.json", timing, newline=True)
     return results
 
 

@@ -424,19 +424,21 @@ def compiled_task(
     """
     from smile_sb3.engine import OptionArrays
 
-    bases = cache.setdefault("bases", {})
-    base = bases.get(cfg.map)
-    if base is None:
-        base = bases[cfg.map] = goal_world(cfg, None)
-    arrays_by_key = cache.setdefault("arrays", {})
-    arrays = arrays_by_key.get(key)
-    if arrays is None:
-        arrays = arrays_by_key[key] = OptionArrays(options, base.n_observations, base.n_actions)
-    worlds = cache.setdefault("worlds", {})
-    world = worlds.get((cfg.map, goal))
-    if world is None:
-        env = FourRoomEnv(cfg.map, cfg.failure_prob, goal=goal)
-        world = worlds[(cfg.map, goal)] = base.with_env_task(env)
+    def cached(kind: str, k: Any, make: Callable[[], Any]) -> Any:
+        table = cache.setdefault(kind, {})
+        if k not in table:
+            table[k] = make()
+        return table[k]
+
+    base = cached("bases", cfg.map, lambda: goal_world(cfg, None))
+    arrays = cached(
+        "arrays", key, lambda: OptionArrays(options, base.n_observations, base.n_actions)
+    )
+    world = cached(
+        "worlds",
+        (cfg.map, goal),
+        lambda: base.with_env_task(FourRoomEnv(cfg.map, cfg.failure_prob, goal=goal)),
+    )
     return world, arrays
 
 

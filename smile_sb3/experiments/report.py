@@ -1,20 +1,27 @@
 """The experiments' reports: markdown cells and tables, and the pieces of their figures.
 
-Each experiment keeps the layout of its own tables and figures; the pieces they share live here:
-a bootstrap interval as a markdown cell (:func:`ci_cell`), a markdown table (:func:`table`),
-matplotlib without a display (:func:`pyplot`), a figure written and closed
-(:func:`save_figure`), and a Four-Room map coloured by per-cell counts (:func:`grid_panel`).
+Each experiment keeps the layout of its own tables and figures; the pieces they share live here.
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["ci_cell", "ci_cells", "grid_panel", "pyplot", "save_figure", "table", "write_text"]
+__all__ = [
+    "ci_cell",
+    "ci_cells",
+    "grid_panel",
+    "pyplot",
+    "save_figure",
+    "table",
+    "write_json",
+    "write_text",
+]
 
 
 def ci_cell(value: float, ci: Sequence[float], spec: str | Callable[[float], str] = ".3f") -> str:
@@ -59,6 +66,12 @@ def write_text(path: Path, text: str) -> None:
     from smile_sb3.options import atomic_write_bytes
 
     atomic_write_bytes(path, text.encode())
+
+
+def write_json(path: Path, obj: Any, indent: int | None = 1, newline: bool = False) -> None:
+    """Write ``json.dumps(obj, indent=indent)`` (and a final newline with ``newline``) to
+    ``path`` atomically."""
+    write_text(path, json.dumps(obj, indent=indent) + ("\n" if newline else ""))
 
 
 def pyplot() -> Any:

@@ -1,12 +1,6 @@
-"""Running an experiment's tasks: seeds, the process pool, the Ray backend, worker life-cycle.
-
-- :func:`task_seed`: a deterministic 32-bit seed from a tuple of integer keys
-  (``np.random.SeedSequence``), so that every task of an experiment is seeded by *what* it is,
-  never by the worker or the order it ran in.
-- :func:`run_tasks`: map a picklable function over tasks, in a process pool or in-process, with
-  a tqdm progress bar; results come back in task order, whatever ``jobs`` is; workers exit when
-  the parent dies.
-- :class:`Backend`: the same on a local process pool or a Ray cluster.
+"""Running an experiment's tasks: seeds (:func:`task_seed`), the process pool
+(:func:`run_tasks`), the Ray backend (:class:`Backend`); results in task order, whatever runs
+them, and no orphaned workers.
 """
 
 from __future__ import annotations

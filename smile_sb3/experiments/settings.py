@@ -2,26 +2,12 @@
 
 The ground floor of :mod:`smile_sb3.experiments` (it imports no other room of it). An
 experiment's config (``FourRoomConfig``, ``CompareConfig``, ``SweepConfig``,
-``PlayworldConfig``) is composed of these settings by inheritance, adds the fields that are its
-own, and sets its own defaults of inherited fields with :func:`with_defaults` (the field keeps
-its one declaration and its one docstring). ``FIELD_ORDER`` (a class variable of each config)
-is the order of its command-line options and of the ``config`` of its ``results.json``.
-
-- :class:`RunSettings`: where and how an experiment runs (jobs, out, progress, engine);
-- :class:`BudgetSettings`: development seeds and the babbling / acquisition budget;
-- :class:`GoalSettings`, :class:`SetSettings`: the Table 1 task protocol (goals, episodes,
-  base seed, options per set);
-- :class:`MapsSettings`: the maps of the experiments that run Table 1 on several;
-- :class:`FigureSettings`, :class:`DiffusionSettings`: what the report draws and computes;
-- :class:`TaskLearnerSettings`: the task learners (``OptionQLearning`` or its compiled twin);
-- :class:`SkillSettings`: the skill acquisition shared by both worlds;
-- :class:`ProtocolSettings`: everything :mod:`~smile_sb3.experiments.protocol` reads to develop
-  Four-Room option sets and run Four-Room goal tasks.
-
-Also here, because the lower rooms read them: the method names (:data:`METHODS`), the keys of
-the seed sequences (``KEY_*``), the engine choice values, the option-termination resolution
-(:func:`option_termination_argument`, the one place ``"auto"`` is resolved) and the generator
-of command-line options from a config (:func:`add_dataclass_args`).
+``PlayworldConfig``) inherits the settings it reads, adds its own fields, and sets its own
+defaults of inherited ones with :func:`with_defaults`; its ``FIELD_ORDER`` is the order of its
+command-line options (:func:`add_dataclass_args`) and of its ``results.json``'s ``config``.
+:class:`ProtocolSettings` is everything :mod:`~smile_sb3.experiments.protocol` reads. Also here,
+because the lower rooms read them: the method names, the seed keys (``KEY_*``), the engine
+values and the one resolution of ``option_termination="auto"``.
 """
 
 from __future__ import annotations
@@ -556,26 +542,14 @@ def add_dataclass_args(
             continue
         default = getattr(inst, name)
         text = docs.get(name, "").replace("``", "").rstrip(".")
-        kwargs: dict[str, Any]
+        kwargs: dict[str, Any] = {"default": default, "help": f"{text} (default: {default})"}
         if isinstance(default, bool):
-            kwargs = {
-                "action": argparse.BooleanOptionalAction,
-                "default": default,
-                "help": f"{text} (default: {default})",
-            }
+            kwargs["action"] = argparse.BooleanOptionalAction
         elif isinstance(default, dict):
-            kwargs = {
-                "type": json.loads,
-                "default": dict(default),
-                "metavar": "JSON",
-                "help": f"{text} (a JSON object; default: {json.dumps(default)})",
-            }
+            kwargs.update(type=json.loads, default=dict(default), metavar="JSON")
+            kwargs["help"] = f"{text} (a JSON object; default: {json.dumps(default)})"
         else:
-            kwargs = {
-                "type": type(default),
-                "default": default,
-                "help": f"{text} (default: {default})",
-            }
+            kwargs["type"] = type(default)
         kwargs.update((overrides or {}).get(name, {}))
         parser.add_argument("--" + name.replace("_", "-"), **kwargs)
 

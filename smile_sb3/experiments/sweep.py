@@ -66,7 +66,7 @@ from smile_sb3.experiments.protocol import (
     run_goal_tasks,
     task_engine,
 )
-from smile_sb3.experiments.report import ci_cells, pyplot, table, write_text
+from smile_sb3.experiments.report import ci_cells, pyplot, table, write_json, write_text
 from smile_sb3.experiments.runner import BACKENDS, Backend
 from smile_sb3.experiments.settings import (
     CHOICES,
@@ -87,7 +87,7 @@ from smile_sb3.experiments.settings import (
     with_defaults,
 )
 from smile_sb3.experiments.stats import curve_summary, summarise
-from smile_sb3.options import OptionSet, atomic_write_bytes
+from smile_sb3.options import OptionSet
 
 __all__ = [
     "BACKENDS",
@@ -772,7 +772,7 @@ def run(cfg: SweepConfig) -> dict[str, Any]:
         "selection": sel,
         "evaluation": ev,
     }
-    atomic_write_bytes(out / "results.json", json.dumps(results, indent=1).encode())
+    write_json(out / "results.json", results)
     write_report(results, out, figures=cfg.figures)
     timing = {
         "backend": cfg.backend,
@@ -781,7 +781,7 @@ def run(cfg: SweepConfig) -> dict[str, Any]:
         "selection_s": t_sel - t0,
         "evaluation_s": t_end - t_sel,
     }
-    atomic_write_bytes(out / "timing.json", json.dumps(timing, indent=1).encode())
+    write_json(out / "timing.json", timing)
     results["timing"] = timing
     return results
 
