@@ -242,10 +242,8 @@ def plot_subgoals(results: dict[str, Any], path: Path) -> None:
     for i, m in enumerate(maps):
         env = FourRoomEnv(m)
         for j, rule in enumerate(rules):
-            counts = np.zeros(env.n_states)
-            for sg in results["subgoals"][m][rule]:
-                for s in sg:
-                    counts[s] += 1
+            cells = [s for sg in results["subgoals"][m][rule] for s in sg]
+            counts = np.bincount(np.asarray(cells, dtype=np.int64), minlength=env.n_states)
             grid_panel(axes[i, j], env, counts, f"{m}: {rule}")
     fig.suptitle("Subgoals chosen by each rule (counts over development seeds; S: start)")
     save_figure(fig, path, dpi=100)

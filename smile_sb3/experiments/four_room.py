@@ -443,12 +443,12 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
         },
         "goals": goals,
         "development": {
-            "smile": [{k: v for k, v in d.items() if k != "options"} for d in smile_dev],
-            "random": [{k: v for k, v in d.items() if k != "options"} for d in random_dev],
+            m: [{k: v for k, v in d.items() if k != "options"} for d in runs]
+            for m, runs in (("smile", smile_dev), ("random", random_dev))
         },
         "subgoal_cells": {
-            "smile": [[list(env.cell(s)) for s in d["subgoals"]] for d in smile_dev[: cfg.seeds]],
-            "random": [[list(env.cell(s)) for s in d["subgoals"]] for d in random_dev],
+            m: [[list(env.cell(s)) for s in d["subgoals"]] for d in runs]
+            for m, runs in (("smile", smile_dev[: cfg.seeds]), ("random", random_dev))
         },
         "summary": summarise(totals.astype(np.float64), cfg.seed),
         "totals": {m: totals[mi].tolist() for mi, m in enumerate(METHODS)},
@@ -457,15 +457,11 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
         "curves": curves,
         "diffusion_time": diffusion,
     }
+    subgoals = [d["subgoals"] for d in smile_dev]
+    results["subgoal_density"] = subgoal_counts(cfg, subgoals).tolist()
     if cfg.figures:
-        counts = plot_subgoal_density(
-            cfg, [d["subgoals"] for d in smile_dev], out / "fig3_subgoal_density.png"
-        )
-        results["subgoal_density"] = counts.tolist()
+        plot_subgoal_density(cfg, subgoals, out / "fig3_subgoal_density.png")
         plot_learning_curves(curves, cfg.episodes, out / "learning_curves.png")
-    else:
-        counts = subgoal_counts(cfg, [d["subgoals"] for d in smile_dev])
-        results["subgoal_density"] = counts.tolist()
     t_end = time.perf_counter()
     dev_steps = sum(d["primitive_steps"] for d in dev)
     timing = {

@@ -21,20 +21,13 @@
    ties (``benchmarks/results/playworld_paper_literal``; the defaults:
    ``benchmarks/results/playworld``).
 
-Options (our rule, ``option_rule="learned"``, the default; ``"smile"`` switches it off): an
-option starts only in states where its acquisition phase learned a positive value, and stops
-(``beta = 1``) on entering a state where it learned none (``SMILe(option_termination=
-"learned")``; the states are saved with the option). With SMILe's
-plain rule (initiation = most-visited acquisition states, ``beta = 1`` only at the subgoal),
-most options of a 200-episode acquisition are started in states whose greedy action is a
-tie-break among zeros ("turn left" forever) and run until ``max_option_steps``: SMILe's
-stage-two totals are then several times Q-learning's (see the benchmark notes).
-
-Step caps (ours; the paper states none): stage one keeps the registered Playworld cap of 500
-primitive steps per episode; stage two caps an episode at ``episode_step_cap`` primitive steps
-(default 10,000, far above any learned path, so that it only cuts the first, random-walk
-episodes of a task; the number of cut episodes is reported). One option execution is cut after
-``max_option_steps`` (default 200) primitive steps, in both stages.
+Our choices (the paper states none; see the fields): ``option_rule="learned"`` (an option
+starts and runs only where its acquisition learned a value; with SMILe's plain rule most options
+of a 200-episode acquisition start where their greedy action is a tie among zeros and run until
+``max_option_steps``, and SMILe's stage-two totals are several times Q-learning's: see the
+benchmark notes), and the step caps ``development_episode_steps`` (the registered 500),
+``episode_step_cap`` (10,000: it only cuts the first, random-walk episodes of a task; the cut
+episodes are reported) and ``max_option_steps`` (200, in both stages).
 
 Outputs (in ``--out``): ``results.json`` (deterministic: identical for every ``--jobs``),
 ``summary.md``, ``fig5_events.png`` (and ``fig5_timelines.json``: ``{run: {phase: [[step,

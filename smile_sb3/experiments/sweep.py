@@ -3,12 +3,10 @@
 ``smile-sb3 reproduce sweep`` runs the Four-Room Table 1 protocol
 (:mod:`smile_sb3.experiments.four_room`) for every combination of the factors
 
-- ``learners``: the task learner, ``smdp`` (the paper's SMDP Q-learning, random ties),
-  ``interrupt`` (+ interruption), ``intra`` (+ intra-option learning), ``both`` (both, random
-  ties) and ``both_primitives`` (both, primitive-first ties: ``OptionQLearning``'s defaults);
+- ``learners``: the task learner (:data:`LEARNERS`: ``smdp`` is the paper's SMDP Q-learning,
+  ``both_primitives`` ``OptionQLearning``'s defaults);
 - ``epsilons``: the task learners' exploration rate;
-- ``initiations``: the options' initiation sets, ``most_visited`` (SMILe's rule) or ``all``
-  (every state but the subgoal; ``FourRoomConfig.initiation = "all"``);
+- ``initiations``: the options' initiation sets, ``most_visited`` (SMILe's rule) or ``all``;
 - ``terminations``: SMILe's ``option_termination``, ``subgoal`` (the paper) or ``learned``;
 - ``skills``: an integer (that many options) or ``flat`` (develop until the interest function
   flattens, at most ``max_skills`` options; the Random baseline gets as many options as SMILe
