@@ -42,8 +42,8 @@ from smile_sb3.experiments.protocol import (
     develop,
     development_engines,
     diffusion_of,
+    goals_and_engines,
     run_goal_tasks,
-    task_engine,
 )
 from smile_sb3.experiments.report import (
     ci_cell,
@@ -284,16 +284,8 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
         )
     t_dev = time.perf_counter()
     # 2. tasks
-    goals = {m: fr.draw_goals(cfg.four_room(m, learners[0])).tolist() for m in maps}
-    engines = {
-        m: task_engine(
-            cfg.engine,
-            cfg.four_room(m, learners[0]),
-            [v for k, v in sets.items() if k[0] == m],
-            f"compare ({m})",
-        )
-        for m in maps
-    }
+    first = {m: cfg.four_room(m, learners[0]) for m in maps}  # the learner does not matter
+    goals, engines = goals_and_engines(cfg.engine, first, sets, "compare")
     methods = (Q, *rules)
     tasks = []
     for m in maps:

@@ -61,6 +61,7 @@ __all__ = [
     "diffusion_of",
     "draw_goals",
     "goal_world",
+    "goals_and_engines",
     "learn_goal",
     "learn_goal_compiled",
     "phase_engines",
@@ -129,6 +130,20 @@ def task_engine(
         [OptionSet.from_bytes(bytes.fromhex(h)) for h in option_sets],
         label=label,
     )
+
+
+def goals_and_engines(
+    requested: str, cfgs: Mapping[str, ProtocolSettings], sets: Mapping[Any, str], label: str
+) -> tuple[dict[str, list[int]], dict[str, dict[str, Any]]]:
+    """Per map of ``cfgs`` (map -> its settings): the goal states (:func:`draw_goals`) and the
+    engine (:func:`task_engine`) of its tasks with the option sets of ``sets`` whose key starts
+    with the map's name."""
+    goals = {m: draw_goals(c).tolist() for m, c in cfgs.items()}
+    engines = {
+        m: task_engine(requested, c, [v for k, v in sets.items() if k[0] == m], f"{label} ({m})")
+        for m, c in cfgs.items()
+    }
+    return goals, engines
 
 
 # --- development ---------------------------------------------------------------------------------

@@ -60,9 +60,8 @@ from smile_sb3.experiments.protocol import (
     apply_initiation,
     develop,
     development_engines,
-    draw_goals,
+    goals_and_engines,
     run_goal_tasks,
-    task_engine,
 )
 from smile_sb3.experiments.report import ci_cells, pyplot, table, write_json, write_text
 from smile_sb3.experiments.runner import BACKENDS, Backend
@@ -344,16 +343,8 @@ def _phase(
             )
         development[f"{m}|term={term}|skills={sk}"] = rows
     # 2. tasks: each distinct task once
-    goals = {m: draw_goals(cfg.four_room(m, seed, "1")).tolist() for m in maps}
-    engines = {
-        m: task_engine(
-            cfg.engine,
-            cfg.four_room(m, seed, "1"),
-            [v for k, v in sets.items() if k[0] == m],
-            f"sweep ({m})",
-        )
-        for m in maps
-    }
+    map_cfgs = {m: cfg.four_room(m, seed, "1") for m in maps}
+    goals, engines = goals_and_engines(cfg.engine, map_cfgs, sets, "sweep")
 
     def task_of(m: str, c: dict[str, Any], method: str, d: int, gi: int) -> tuple[Any, ...]:
         sk = None if method == Q else (m, method, c["termination"], c["skills"], c["initiation"], d)
