@@ -63,6 +63,7 @@ from smile_sb3.experiments.settings import (
     SkillSettings,
     TaskLearnerSettings,
     add_dataclass_args,
+    check_choice,
     check_engine,
     check_jobs,
     dataclass_from_args,
@@ -154,8 +155,7 @@ class PlayworldConfig(BudgetSettings, TaskLearnerSettings, SkillSettings, RunSet
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise ValueError(f"{name} must be a positive int, got {v!r}")
-        if self.option_rule not in ("smile", "learned"):
-            raise ValueError(f"option_rule must be 'smile' or 'learned', got {self.option_rule!r}")
+        check_choice("option_rule", self.option_rule, ("smile", "learned"))
         if self.subgoal_rule not in SUBGOAL_RULES or self.subgoal_rule == "hallways":
             raise ValueError(
                 f"subgoal_rule must be one of {sorted(set(SUBGOAL_RULES) - {'hallways'})} "

@@ -20,7 +20,7 @@ import itertools
 import json
 import os
 import textwrap
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
@@ -44,6 +44,7 @@ __all__ = [
     "SkillSettings",
     "TaskLearnerSettings",
     "add_dataclass_args",
+    "check_choice",
     "check_engine",
     "check_ints",
     "check_jobs",
@@ -119,6 +120,20 @@ def check_ints(obj: Any, names: Iterable[str], minimum: int) -> None:
         v = getattr(obj, name)
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < minimum:
             raise ValueError(f"{name} must be an integer >= {minimum}, got {v!r}")
+
+
+def check_choice(name: str, value: Any, choices: Sequence[str]) -> None:
+    """Raise ``ValueError`` unless ``value`` is one of ``choices``, naming ``name``.
+
+    Example:
+        >>> check_choice("initiation", "most", ("learned", "all"))
+        Traceback (most recent call last):
+            ...
+        ValueError: initiation must be 'learned' or 'all', got 'most'
+    """
+    if value not in choices:
+        *rest, last = (repr(c) for c in choices)
+        raise ValueError(f"{name} must be {', '.join(rest)} or {last}, got {value!r}")
 
 
 def split_list(text: str) -> tuple[str, ...]:
@@ -201,10 +216,7 @@ def option_termination_argument(option_termination: str, paper_literal: bool) ->
         >>> option_termination_argument("auto", True), option_termination_argument("auto", False)
         ('subgoal', None)
     """
-    if option_termination not in OPTION_TERMINATIONS:
-        raise ValueError(
-            f"option_termination must be 'auto', 'subgoal' or 'learned', got {option_termination!r}"
-        )
+    check_choice("option_termination", option_termination, OPTION_TERMINATIONS)
     if option_termination != "auto":
         return option_termination
     return "subgoal" if paper_literal else None
@@ -373,19 +385,14 @@ class ProtocolSettings(
         check_ints(self, ("goals", "seeds", "episodes", "skills", "dev_episode_steps"), 1)
         check_ints(self, ("seed", "step_cap", "max_option_steps"), 0)
         task_learner_kwargs(self)
-        if self.acquisition_start not in ("reset", "uniform"):
-            raise ValueError(
-                f"acquisition_start must be 'reset' or 'uniform', got {self.acquisition_start!r}"
-            )
+        check_choice("acquisition_start", self.acquisition_start, ("reset", "uniform"))
         option_termination_argument(self.option_termination, self.paper_literal)
-        if self.initiation not in ("learned", "all"):
-            raise ValueError(f"initiation must be 'learned' or 'all', got {self.initiation!r}")
+        check_choice("initiation", self.initiation, ("learned", "all"))
         if self.subgoal_rule not in SUBGOAL_RULES:
             raise ValueError(
                 f"subgoal_rule must be one of {sorted(SUBGOAL_RULES)}, got {self.subgoal_rule!r}"
             )
-        if self.goal_set not in ("nonstart", "all"):
-            raise ValueError(f"goal_set must be 'nonstart' or 'all', got {self.goal_set!r}")
+        check_choice("goal_set", self.goal_set, ("nonstart", "all"))
         if not 0.0 < self.learning_rate <= 1.0:
             raise ValueError(f"learning_rate must lie in (0, 1], got {self.learning_rate}")
         if not 0.0 <= self.exploration_rate <= 1.0:
