@@ -55,9 +55,8 @@ from smile_sb3.experiments.report import (
     write_json,
     write_text,
 )
-from smile_sb3.experiments.runner import Backend
+from smile_sb3.experiments.runner import start
 from smile_sb3.experiments.settings import (
-    CHOICES,
     METHODS,
     BudgetSettings,
     DiffusionSettings,
@@ -67,7 +66,7 @@ from smile_sb3.experiments.settings import (
     Q,
     RunSettings,
     SetSettings,
-    add_dataclass_args,
+    add_config_parser,
     check_engine,
     check_ints,
     check_jobs,
@@ -256,12 +255,8 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
     Returns:
         the results dict (also in ``results.json``).
     """
-    cfg.validate()
-    t0 = time.perf_counter()
-    out = Path(cfg.out)
-    out.mkdir(parents=True, exist_ok=True)
-    jobs = check_jobs(cfg.jobs)
-    backend = Backend(jobs, cfg.progress)
+    t0, out, backend = start(cfg)
+    jobs = backend.jobs
     rules, maps, learners = cfg.rule_list(), cfg.map_list(), cfg.learner_list()
     # 1. development: one option set per (map, rule, seed); the learner does not matter here
     dev_tasks = [
@@ -400,15 +395,16 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
 # --- command line ---------------------------------------------------------------------------------
 def add_cli(subparsers: Any) -> None:
     """Register ``smile-sb3 reproduce compare``."""
-    p = subparsers.add_parser(
+    add_config_parser(
+        subparsers,
+        CompareConfig,
+        _run_cli,
         "compare",
         help="SMILe against other subgoal-discovery rules (betweenness, eigenoptions, ...)",
         description="Develop options with every subgoal rule (same babbling, acquisition and "
         "task learner), learn the Table 1 tasks (and Playworld stage two) with them, and "
         "write results.json, table.md and subgoals.png to --out.",
     )
-    add_dataclass_args(p, CompareConfig, overrides=CHOICES)
-    p.set_defaults(func=_run_cli)
 
 
 def _run_cli(args: Any) -> int:

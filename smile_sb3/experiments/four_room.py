@@ -64,9 +64,8 @@ from smile_sb3.experiments.report import (
     write_json,
     write_text,
 )
-from smile_sb3.experiments.runner import Backend
+from smile_sb3.experiments.runner import start
 from smile_sb3.experiments.settings import (
-    CHOICES,
     KEY_BOOT,
     KEY_TASK,
     METHODS,
@@ -74,7 +73,7 @@ from smile_sb3.experiments.settings import (
     FigureSettings,
     ProtocolSettings,
     RunSettings,
-    add_dataclass_args,
+    add_config_parser,
     check_engine,
     check_ints,
     check_jobs,
@@ -369,12 +368,8 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
     Returns:
         the results dict (also in ``results.json``).
     """
-    cfg.validate()
-    t_start = time.perf_counter()
-    out = Path(cfg.out)
-    out.mkdir(parents=True, exist_ok=True)
-    jobs = check_jobs(cfg.jobs)
-    backend = Backend(jobs, cfg.progress)
+    t_start, out, backend = start(cfg)
+    jobs = backend.jobs
     # 1. development (SMILe: max(seeds, density_runs) runs; Random: seeds runs)
     n_smile = max(cfg.seeds, cfg.density_runs)
     dev_tasks = [("smile", cfg, d, False) for d in range(n_smile)]
@@ -483,15 +478,16 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
 # --- command line ------------------------------------------------------------------------------
 def add_cli(subparsers: Any) -> None:
     """Register ``smile-sb3 reproduce four-room``."""
-    p = subparsers.add_parser(
+    add_config_parser(
+        subparsers,
+        FourRoomConfig,
+        _run_cli,
         "four-room",
         help="Four-Room Table 1 and Fig. 3 (SMILe §4.1)",
         description="Reproduce SMILe's Four-Room experiment: develop options (SMILe and random "
         "goals), learn many random goals with Q-learning with primitives / random options / "
         "SMILe options, and write results.json, timing.json, table.md and PNG figures to --out.",
     )
-    add_dataclass_args(p, FourRoomConfig, overrides=CHOICES)
-    p.set_defaults(func=_run_cli)
 
 
 def phase_runs(cfg: FourRoomConfig) -> str:

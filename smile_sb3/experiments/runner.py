@@ -6,15 +6,17 @@ them, and no orphaned workers.
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
 
 from smile_sb3.experiments.settings import check_jobs
 
-__all__ = ["BACKENDS", "Backend", "run_tasks", "task_seed"]
+__all__ = ["BACKENDS", "Backend", "run_tasks", "start", "task_seed"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -256,3 +258,13 @@ class Backend:
         """Shut down the Ray instance this backend started (if any)."""
         if self.started:
             self.ray.shutdown()
+
+
+def start(cfg: Any) -> tuple[float, Path, Backend]:
+    """An experiment's start: ``cfg.validate()``, the clock (``time.perf_counter()``), the folder
+    ``cfg.out`` made, and a local :class:`Backend` of ``cfg.jobs`` workers (``cfg.progress``)."""
+    cfg.validate()
+    t0 = time.perf_counter()
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    return t0, out, Backend(check_jobs(cfg.jobs), cfg.progress)

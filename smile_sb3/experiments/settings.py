@@ -43,6 +43,7 @@ __all__ = [
     "SetSettings",
     "SkillSettings",
     "TaskLearnerSettings",
+    "add_config_parser",
     "add_dataclass_args",
     "check_choice",
     "check_engine",
@@ -559,6 +560,19 @@ def add_dataclass_args(
             kwargs["type"] = type(default)
         kwargs.update((overrides or {}).get(name, {}))
         parser.add_argument("--" + name.replace("_", "-"), **kwargs)
+
+
+def add_config_parser(
+    subparsers: Any, cls: type, run_cli: Callable[[Any], int], name: str, **texts: Any
+) -> Any:
+    """Register the sub-command ``name`` (``texts``: ``add_parser``'s ``help`` and
+    ``description``; ``overrides``: :func:`add_dataclass_args`', default :data:`CHOICES`), with
+    one option per field of the config ``cls``, run by ``run_cli(args)``; return its parser."""
+    overrides = texts.pop("overrides", CHOICES)
+    p = subparsers.add_parser(name, **texts)
+    add_dataclass_args(p, cls, overrides=overrides)
+    p.set_defaults(func=run_cli)
+    return p
 
 
 def dataclass_from_args(cls: type[T], args: Any, **extra: Any) -> T:

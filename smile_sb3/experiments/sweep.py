@@ -74,7 +74,7 @@ from smile_sb3.experiments.settings import (
     MapsSettings,
     Q,
     RunSettings,
-    add_dataclass_args,
+    add_config_parser,
     check_engine,
     check_ints,
     check_jobs,
@@ -778,15 +778,17 @@ def run(cfg: SweepConfig) -> dict[str, Any]:
 # --- command line --------------------------------------------------------------------------------
 def add_cli(subparsers: Any) -> None:
     """Register ``smile-sb3 reproduce sweep``."""
-    p = subparsers.add_parser(
+    add_config_parser(
+        subparsers,
+        SweepConfig,
+        _run_cli,
         "sweep",
         help="where SMILe's skills pay off: the Table 1 protocol over learner and skill factors",
         description="Run the Four-Room Table 1 protocol for every combination of the factors on "
         "a selection set, pick the best by the stated criterion, report it on the evaluation "
         "set; write results.json, table.md and timing.json to --out.",
+        overrides={**CHOICES, "backend": {"choices": BACKENDS}},
     )
-    add_dataclass_args(p, SweepConfig, overrides={**CHOICES, "backend": {"choices": BACKENDS}})
-    p.set_defaults(func=_run_cli)
 
 
 def _run_cli(args: Any) -> int:
