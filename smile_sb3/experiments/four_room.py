@@ -382,10 +382,9 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
         "smile": [d["options"] for d in smile_dev[: cfg.seeds]],
         "random": [d["options"] for d in random_dev],
     }
-    opt_dir = out / "options"
     for m, blobs in option_bytes.items():
         for d, hx in enumerate(blobs):
-            atomic_write_bytes(opt_dir / f"{m}_dev{d}.zip", bytes.fromhex(hx))
+            atomic_write_bytes(out / "options" / f"{m}_dev{d}.zip", bytes.fromhex(hx))
     # 2. tasks
     goals = draw_goals(cfg).tolist()
     sets = {(m, d): hx for m, blobs in option_bytes.items() for d, hx in enumerate(blobs)}

@@ -750,10 +750,11 @@ def _summary(cfg: PlayworldConfig, results: dict[str, Any], runs: Sequence[dict[
     ]
     rows = []
     for task in cfg.tasks:
-        q, s = agg["tasks"][str(task)]["q_learning"], agg["tasks"][str(task)]["smile"]
+        q, s = (agg["tasks"][str(task)][learner] for learner in LEARNERS)
+        steps = [_fmt(q["steps"]), _fmt(s["steps"])]
+        last = [_fmt(q["mean_steps_last_100"], 1), _fmt(s["mean_steps_last_100"], 1)]
         capped = f"{q['capped_episodes']['mean']:.1f} / {s['capped_episodes']['mean']:.1f}"
-        rows.append([task, _fmt(q["steps"]), _fmt(s["steps"])])
-        rows[-1] += [_fmt(q["mean_steps_last_100"], 1), _fmt(s["mean_steps_last_100"], 1), capped]
+        rows.append([task, *steps, *last, capped])
     header = ["task", "Q-learning steps", "SMILe steps", "Q-learning last-100 mean"]
     header += [
         "SMILe last-100 mean",
@@ -763,10 +764,11 @@ def _summary(cfg: PlayworldConfig, results: dict[str, Any], runs: Sequence[dict[
     rows = []
     for p in per:
         c = p["crossover_episode"]
-        rows.append([p["run"], f"{p['development_episodes']:,}", f"{p['development_steps']:,}"])
-        rows[-1] += [p["n_skills"], f"{p['q_total']:,}", f"{p['smile_total']:,}"]
-        rows[-1] += [f"{p['final_ratio_q_over_smile']:.2f}"]
-        rows[-1] += ["none" if c is None else f"{c} ({p['crossover_task']})"]
+        dev = [f"{p[k]:,}" for k in ("development_episodes", "development_steps")]
+        totals = [f"{p[k]:,}" for k in ("q_total", "smile_total")]
+        crossover = "none" if c is None else f"{c} ({p['crossover_task']})"
+        ratio = f"{p['final_ratio_q_over_smile']:.2f}"
+        rows.append([p["run"], *dev, p["n_skills"], *totals, ratio, crossover])
     header = ["run", "dev episodes", "dev steps", "skills", "Q total", "SMILe total", "ratio"]
     lines += table([*header, "crossover episode (task)"], rows)
     lines += ["", "## Skills (subgoals) of each seed", ""]
