@@ -58,6 +58,7 @@ from smile_sb3.experiments.report import ci_cell, pyplot, save_figure, table, wr
 from smile_sb3.experiments.runner import run_tasks, task_seed
 from smile_sb3.experiments.settings import (
     CHOICES,
+    SMILE_FIELDS,
     BudgetSettings,
     RunSettings,
     SkillSettings,
@@ -262,20 +263,12 @@ def _develop(cfg: PlayworldConfig, seed: int) -> tuple[SMILe, list[dict[str, Any
     base = PlayworldEnv()
     log = _EventLog(base)
     env = TimeLimit(log, max_episode_steps=cfg.development_episode_steps)
+    own = ("babbling_episode_steps", "min_prominence", "max_option_steps")
     agent = SMILe(
         env,
         seed=seed,
-        babbling_episodes=cfg.babbling_episodes,
-        babbling_episode_steps=cfg.babbling_episode_steps,
-        min_prominence=cfg.min_prominence,
-        acquisition_episodes=cfg.acquisition_episodes,
-        acquisition_episode_steps=cfg.acquisition_episode_steps,
-        learning_rate=cfg.learning_rate,
-        exploration_rate=cfg.exploration_rate,
-        gamma=cfg.gamma,
-        max_option_steps=cfg.max_option_steps,
+        **{k: getattr(cfg, k) for k in (*SMILE_FIELDS, *own)},
         option_termination="learned" if cfg.option_rule == "learned" else "subgoal",
-        subgoal_rule=cfg.subgoal_rule,
         engine="python",  # STAGE_ONE_PYTHON says why
     )
     recorder = _PhaseRecorder(log)

@@ -33,6 +33,7 @@ from smile_sb3.tabular import DEFAULT_MECHANISMS, PAPER_LITERAL, TIE_BREAKS
 __all__ = [
     "ENGINES",
     "METHODS",
+    "SMILE_FIELDS",
     "BudgetSettings",
     "DiffusionSettings",
     "FigureSettings",
@@ -76,6 +77,13 @@ KEY_BOOT = 6
 KEY_REACQUIRE = 7
 KEY_BOOT_RULES = 11
 """The bootstrap key of the subgoal-rule comparison and the sweep."""
+
+SMILE_FIELDS = (
+    *("babbling_episodes", "acquisition_episodes", "acquisition_episode_steps"),
+    *("learning_rate", "exploration_rate", "gamma", "subgoal_rule"),
+)
+"""The settings fields (of :class:`BudgetSettings`, :class:`SkillSettings` and
+:class:`TaskLearnerSettings`) that both worlds pass to :class:`~smile_sb3.SMILe` by name."""
 
 ENGINES = ("compiled", "python")
 """The values of the experiments' ``engine`` field (``--engine``)."""
@@ -410,26 +418,14 @@ class ProtocolSettings(
         """Keyword arguments of :class:`~smile_sb3.SMILe` (development and Random options);
         ``engine`` from the config's ``engine`` field (:class:`RunSettings`; ``"compiled"`` for
         a config without one) through :func:`development_engine_argument`."""
-        kw: dict[str, Any] = {
-            "babbling_episodes": self.babbling_episodes,
-            "acquisition_episodes": self.acquisition_episodes,
-            "acquisition_episode_steps": self.acquisition_episode_steps,
-            "acquisition_start_walk": self.acquisition_start_walk,
-            "initiation_coverage": self.initiation_coverage,
-            "interest_gamma": self.interest_gamma,
-            "local_interest": self.local_interest,
-            "subgoal_rule": self.subgoal_rule,
-            "learning_rate": self.learning_rate,
-            "exploration_rate": self.exploration_rate,
-            "gamma": self.gamma,
-            "max_option_steps": self.option_cap,
-            "option_termination": option_termination_argument(
-                self.option_termination, self.paper_literal
-            ),
-            "engine": development_engine_argument(getattr(self, "engine", "compiled")),
-        }
-        kw.update(self.smile_kwargs)
-        return kw
+        own = ("acquisition_start_walk", "initiation_coverage", "interest_gamma", "local_interest")
+        kw = {k: getattr(self, k) for k in (*SMILE_FIELDS, *own)}
+        kw["max_option_steps"] = self.option_cap
+        kw["option_termination"] = option_termination_argument(
+            self.option_termination, self.paper_literal
+        )
+        kw["engine"] = development_engine_argument(getattr(self, "engine", "compiled"))
+        return {**kw, **self.smile_kwargs}
 
     @property
     def option_cap(self) -> int | None:
