@@ -183,19 +183,9 @@ class FourRoomConfig(ProtocolSettings, RunSettings, FigureSettings, DiffusionSet
         several (``source``: its goals, budget, ``engine`` and ``four_room_kwargs``), with no
         progress bars nor figures; ``fixed``, then ``source.four_room_kwargs``, then
         ``overrides`` replace fields, in that order."""
-        kw: dict[str, Any] = {
-            "goals": source.goals,
-            "seeds": source.seeds,
-            "seed": seed,
-            "episodes": source.episodes,
-            "skills": skills,
-            "map": map_name,
-            "babbling_episodes": source.babbling_episodes,
-            "acquisition_episodes": source.acquisition_episodes,
-            "engine": source.engine,
-            "progress": False,
-            "figures": False,
-        }
+        same = ("goals", "seeds", "episodes", "babbling_episodes", "acquisition_episodes", "engine")
+        kw = {k: getattr(source, k) for k in same}
+        kw.update(seed=seed, skills=skills, map=map_name, progress=False, figures=False)
         return cls(**{**kw, **fixed, **source.four_room_kwargs, **overrides})
 
 
