@@ -328,23 +328,15 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
         from smile_sb3.experiments import playworld as pw
 
         pw_rules = [r for r in rules if r != "hallways"]
+        base = {k: getattr(cfg, k) for k in ("seeds", "babbling_episodes", "acquisition_episodes")}
+        base.update(base_seed=cfg.seed, task_episodes=cfg.playworld_task_episodes, progress=False)
+        base.update(cfg.playworld_kwargs)
+        if "tasks" in base:
+            base["tasks"] = tuple(base["tasks"])
         pw_tasks = []
         for learner in learners:
             for r in pw_rules:
-                kw: dict[str, Any] = {
-                    "seeds": cfg.seeds,
-                    "base_seed": cfg.seed,
-                    "task_episodes": cfg.playworld_task_episodes,
-                    "babbling_episodes": cfg.babbling_episodes,
-                    "acquisition_episodes": cfg.acquisition_episodes,
-                    "progress": False,
-                    **cfg.playworld_kwargs,
-                    "subgoal_rule": r,
-                    "engine": cfg.engine,
-                    **LEARNER_PRESETS[learner],
-                }
-                if "tasks" in kw:
-                    kw["tasks"] = tuple(kw["tasks"])
+                kw = {**base, "subgoal_rule": r, "engine": cfg.engine, **LEARNER_PRESETS[learner]}
                 pcfg = pw.PlayworldConfig(**kw)
                 pcfg.validate()
                 pw_tasks += [(pcfg, i) for i in range(cfg.seeds)]

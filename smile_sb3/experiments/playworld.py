@@ -389,11 +389,8 @@ def run_seed(task: tuple[PlayworldConfig, int]) -> dict[str, Any]:
         {'q_learning': 2, 'smile': 2}
     """
     cfg, i = task
-    seeds = {
-        "development": task_seed(cfg.base_seed, i, 0),
-        "q_learning": task_seed(cfg.base_seed, i, 1),
-        "smile": task_seed(cfg.base_seed, i, 2),
-    }
+    roles = ("development", "q_learning", "smile")
+    seeds = {role: task_seed(cfg.base_seed, i, k) for k, role in enumerate(roles)}
     t0 = time.perf_counter()
     agent, phases, env = _develop(cfg, seeds["development"])
     t_dev = time.perf_counter() - t0
