@@ -55,6 +55,7 @@ from smile_sb3.experiments.protocol import (
     task_engine,
 )
 from smile_sb3.experiments.report import (
+    cell_text,
     ci_cell,
     ci_cells,
     grid_panel,
@@ -213,10 +214,7 @@ def summarise(totals: np.ndarray, seed: int) -> dict[str, Any]:
     for m in METHODS[1:]:
         r = rows[m]
         out["ratios"][m] = {
-            "mean": r["ratio_mean"],
-            "mean_ci": r["ratio_mean_ci"],
-            "max": r["ratio_max"],
-            "max_ci": r["ratio_max_ci"],
+            **{k: r[f"ratio_{k}"] for k in ("mean", "mean_ci", "max", "max_ci")},
             "paper_mean": PAPER_TABLE1[m][0] / PAPER_TABLE1["q_learning"][0],
             "paper_max": PAPER_TABLE1[m][1] / PAPER_TABLE1["q_learning"][1],
             "per_goal_win_rate": r["win_rate"],
@@ -309,15 +307,7 @@ def plot_subgoal_density(cfg: FourRoomConfig, subgoals: list[list[int]], path: P
     for s in range(env.n_states):
         if total[s] > 0:
             r, c = env.cell(s)
-            ax.text(
-                c,
-                r,
-                str(total[s]),
-                color="white" if img[r, c] < 0.5 * np.nanmax(img) else "black",
-                ha="center",
-                va="center",
-                fontsize=7,
-            )
+            cell_text(ax, c, r, str(total[s]), img[r, c] < 0.5 * np.nanmax(img))
     fig.colorbar(im, ax=ax, fraction=0.046, pad=0.03, label="subgoals per development run")
     for k in range(cfg.skills):
         grid_panel(fig.add_subplot(gs[k % 2, 2 + k // 2]), env, counts[k], f"skill {k + 1}")

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 __all__ = [
+    "cell_text",
     "ci_cell",
     "ci_cells",
     "grid_panel",
@@ -107,3 +108,8 @@ def grid_panel(ax: Any, env: Any, values: np.ndarray, title: str, fontsize: int 
     ax.set_xticks([])
     ax.set_yticks([])
     return im
+
+
+def cell_text(ax: Any, x: float, y: float, text: str, white: bool) -> None:
+    """Write ``text`` centred on the image cell ``(x, y)`` (7 pt), white (on dark) or black."""
+    ax.text(x, y, text, color="white" if white else "black", ha="center", va="center", fontsize=7)

@@ -63,7 +63,7 @@ from smile_sb3.experiments.protocol import (
     goals_and_engines,
     run_goal_tasks,
 )
-from smile_sb3.experiments.report import ci_cells, pyplot, table, write_json, write_text
+from smile_sb3.experiments.report import cell_text, ci_cells, pyplot, table, write_json, write_text
 from smile_sb3.experiments.runner import BACKENDS, Backend
 from smile_sb3.experiments.settings import (
     CHOICES,
@@ -579,16 +579,7 @@ def heatmap(results: dict[str, Any], path: str | Path, phase: str = "selection")
             im = ax.imshow(np.clip(grid, 0.25, 4.0), cmap="RdBu_r", norm=norm, aspect="auto")
             for (a, b), v in np.ndenumerate(grid):
                 if np.isfinite(v):
-                    dark = abs(np.log(max(v, 1e-9))) > 0.9
-                    ax.text(
-                        b,
-                        a,
-                        f"{v:.2f}",
-                        ha="center",
-                        va="center",
-                        fontsize=7,
-                        color="white" if dark else "black",
-                    )
+                    cell_text(ax, b, a, f"{v:.2f}", abs(np.log(max(v, 1e-9))) > 0.9)  # dark
             ax.set_yticks(
                 range(len(rows)),
                 [f"{lr}, eps {e:g}" if j == 0 else "" for lr, e in rows],
