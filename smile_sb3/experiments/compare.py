@@ -28,7 +28,6 @@ Outputs in ``--out``: ``results.json`` (deterministic: identical for every ``--j
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,13 +42,21 @@ from smile_sb3.experiments.protocol import (
     develop,
     development_engines,
     diffusion_of,
+    goals_and_engines,
     run_goal_tasks,
-    task_engine,
 )
-from smile_sb3.experiments.report import grid_panel, pyplot, save_figure, write_text
-from smile_sb3.experiments.runner import Backend
+from smile_sb3.experiments.report import (
+    ci_cell,
+    ci_cells,
+    grid_panel,
+    pyplot,
+    save_figure,
+    table,
+    write_json,
+    write_text,
+)
+from smile_sb3.experiments.runner import start
 from smile_sb3.experiments.settings import (
-    CHOICES,
     METHODS,
     BudgetSettings,
     DiffusionSettings,
@@ -59,7 +66,7 @@ from smile_sb3.experiments.settings import (
     Q,
     RunSettings,
     SetSettings,
-    add_dataclass_args,
+    add_config_parser,
     check_engine,
     check_ints,
     check_jobs,
@@ -90,7 +97,6 @@ _RULE_LABELS = {
     "random": "Random subgoals",
     "hallways": "Hallways (oracle)",
 }
-_Q = Q
 
 
 @dataclass
@@ -158,27 +164,11 @@ class CompareConfig(
 
     def four_room(self, map_name: str, learner: str, rule: str = "smile") -> fr.FourRoomConfig:
         """The Table 1 configuration of one map, learner preset and subgoal rule."""
-        kw: dict[str, Any] = {
-            "goals": self.goals,
-            "seeds": self.seeds,
-            "seed": self.seed,
-            "episodes": self.episodes,
-            "skills": self.skills,
-            "map": map_name,
-            "babbling_episodes": self.babbling_episodes,
-            "acquisition_episodes": self.acquisition_episodes,
-            "subgoal_rule": rule,
-            "density_runs": self.seeds,
-            "engine": self.engine,
-            "progress": False,
-            "figures": False,
-            # the paper's termination for every rule: the rules are compared here, the
-            # terminations in `reproduce sweep`
-            "option_termination": "subgoal",
-        }
-        kw.update(self.four_room_kwargs)
-        kw.update(LEARNER_PRESETS[learner])
-        return fr.FourRoomConfig(**kw)
+        # the paper's termination for every rule: the rules are compared here, the terminations
+        # in `reproduce sweep`
+        fixed = {"subgoal_rule": rule, "density_runs": self.seeds, "option_termination": "subgoal"}
+        preset = LEARNER_PRESETS[learner]
+        return fr.FourRoomConfig.of_map(self, map_name, self.seed, self.skills, fixed, preset)
 
     def results_config(self) -> dict[str, Any]:
         d = results_config(self, ("jobs", "out", "progress", "figures"))
@@ -206,35 +196,22 @@ def format_tables(results: dict[str, Any]) -> str:
         "[95% bootstrap CI across seeds]. Ratio: rule / Q-learning (per seed, then mean). "
         "'wins': share of (seed, goal) tasks where the rule's cost is below Q-learning's.",
     ]
+    header = ["Subgoals", "Mean", "Max", "ratio mean", "ratio max", "wins", "diffusion time"]
     for map_name, per_learner in results["four_room"].items():
         for learner, res in per_learner.items():
-            lines += [
-                "",
-                f"### {map_name}, {learner} learner",
-                "",
-                "| Subgoals | Mean | Max | ratio mean | ratio max | wins | diffusion time |",
-                "|---|---|---|---|---|---|---|",
-            ]
+            rows = []
             for m, r in res["summary"].items():
-                label = "Q-learning (no options)" if m == _Q else _RULE_LABELS.get(m, m)
+                label = "Q-learning (no options)" if m == Q else _RULE_LABELS.get(m, m)
                 dt = results["diffusion_time"].get(map_name, {}).get(m)
-                dts = "" if not dt else f"{float(np.mean(dt)):.4g}"
-                ratio = (
-                    ("", "", "")
-                    if m == _Q
-                    else (
-                        f"{r['ratio_mean']:.3f} [{r['ratio_mean_ci'][0]:.3f}, "
-                        f"{r['ratio_mean_ci'][1]:.3f}]",
-                        f"{r['ratio_max']:.3f} [{r['ratio_max_ci'][0]:.3f}, "
-                        f"{r['ratio_max_ci'][1]:.3f}]",
+                ratio = ["", "", ""]
+                if m != Q:
+                    ratio = [
+                        *ci_cells(r, ("ratio_mean", "ratio_max")),
                         f"{100 * r['win_rate']:.1f}%",
-                    )
-                )
-                lines.append(
-                    f"| {label} | {r['mean']:.4g} [{r['mean_ci'][0]:.4g}, {r['mean_ci'][1]:.4g}] "
-                    f"| {r['max']:.4g} [{r['max_ci'][0]:.4g}, {r['max_ci'][1]:.4g}] | "
-                    f"{ratio[0]} | {ratio[1]} | {ratio[2]} | {dts} |"
-                )
+                    ]
+                dts = f"{float(np.mean(dt)):.4g}" if dt else ""
+                rows.append([label, *ci_cells(r, ("mean", "max"), ".4g"), *ratio, dts])
+            lines += ["", f"### {map_name}, {learner} learner", "", *table(header, rows)]
     pw = results.get("playworld")
     if pw:
         lines += [
@@ -242,16 +219,14 @@ def format_tables(results: dict[str, Any]) -> str:
             "### Playworld stage two (tasks 1-5 in turn): Q-learning's total steps over the "
             "rule's (development included) at the end; > 1: the rule's options pay off",
             "",
-            "| Subgoals | " + " | ".join(pw) + " |",
-            "|---|" + "---|" * len(pw),
         ]
-        rules = list(next(iter(pw.values())))
-        for rule in rules:
-            cells = []
-            for learner in pw:
-                st = pw[learner][rule]["final_ratio_q_over_smile"]
-                cells.append(f"{st['mean']:.3f} [{st['ci95'][0]:.3f}, {st['ci95'][1]:.3f}]")
-            lines.append(f"| {_RULE_LABELS.get(rule, rule)} | " + " | ".join(cells) + " |")
+        rows = []
+        for rule in next(iter(pw.values())):
+            stats = [pw[learner][rule]["final_ratio_q_over_smile"] for learner in pw]
+            rows.append(
+                [_RULE_LABELS.get(rule, rule), *(ci_cell(st["mean"], st["ci95"]) for st in stats)]
+            )
+        lines += table(["Subgoals", *pw], rows)
     return "\n".join(lines) + "\n"
 
 
@@ -266,10 +241,8 @@ def plot_subgoals(results: dict[str, Any], path: Path) -> None:
     for i, m in enumerate(maps):
         env = FourRoomEnv(m)
         for j, rule in enumerate(rules):
-            counts = np.zeros(env.n_states)
-            for sg in results["subgoals"][m][rule]:
-                for s in sg:
-                    counts[s] += 1
+            cells = [s for sg in results["subgoals"][m][rule] for s in sg]
+            counts = np.bincount(np.asarray(cells, dtype=np.int64), minlength=env.n_states)
             grid_panel(axes[i, j], env, counts, f"{m}: {rule}")
     fig.suptitle("Subgoals chosen by each rule (counts over development seeds; S: start)")
     save_figure(fig, path, dpi=100)
@@ -282,12 +255,8 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
     Returns:
         the results dict (also in ``results.json``).
     """
-    cfg.validate()
-    t0 = time.perf_counter()
-    out = Path(cfg.out)
-    out.mkdir(parents=True, exist_ok=True)
-    jobs = check_jobs(cfg.jobs)
-    backend = Backend(jobs, cfg.progress)
+    t0, out, backend = start(cfg)
+    jobs = backend.jobs
     rules, maps, learners = cfg.rule_list(), cfg.map_list(), cfg.learner_list()
     # 1. development: one option set per (map, rule, seed); the learner does not matter here
     dev_tasks = [
@@ -310,24 +279,16 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
         )
     t_dev = time.perf_counter()
     # 2. tasks
-    goals = {m: fr.draw_goals(cfg.four_room(m, learners[0])).tolist() for m in maps}
-    engines = {
-        m: task_engine(
-            cfg.engine,
-            cfg.four_room(m, learners[0]),
-            [v for k, v in sets.items() if k[0] == m],
-            f"compare ({m})",
-        )
-        for m in maps
-    }
-    methods = (_Q, *rules)
+    first = {m: cfg.four_room(m, learners[0]) for m in maps}  # the learner does not matter
+    goals, engines = goals_and_engines(cfg.engine, first, sets, "compare")
+    methods = (Q, *rules)
     tasks = []
     for m in maps:
         for learner in learners:
             fc = cfg.four_room(m, learner)
             for meth in methods:
-                key = None if meth == _Q else (m, meth)
-                mi = METHODS.index("q_learning" if meth == _Q else "smile")  # Table 1's seeds
+                key = None if meth == Q else (m, meth)
+                mi = METHODS.index("q_learning" if meth == Q else "smile")  # Table 1's seeds
                 tasks += [
                     (fc, None if key is None else (*key, d), gi, d, mi)
                     for d in range(cfg.seeds)
@@ -357,7 +318,7 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
             hx = [sets[(m, r, d)] for r in rules for d in range(cfg.seeds)]
             fc = cfg.four_room(m, learners[0])
             dts = [dt["primitive"] for dt in diffusion_of(fc, [None, *hx], backend)]
-            diffusion[m] = {_Q: dts[:1]}
+            diffusion[m] = {Q: dts[:1]}
             for k, r in enumerate(rules):
                 diffusion[m][r] = dts[1 + k * cfg.seeds : 1 + (k + 1) * cfg.seeds]
     # 4. Playworld stage two
@@ -367,23 +328,15 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
         from smile_sb3.experiments import playworld as pw
 
         pw_rules = [r for r in rules if r != "hallways"]
+        base = {k: getattr(cfg, k) for k in ("seeds", "babbling_episodes", "acquisition_episodes")}
+        base.update(base_seed=cfg.seed, task_episodes=cfg.playworld_task_episodes, progress=False)
+        base.update(cfg.playworld_kwargs)
+        if "tasks" in base:
+            base["tasks"] = tuple(base["tasks"])
         pw_tasks = []
         for learner in learners:
             for r in pw_rules:
-                kw: dict[str, Any] = {
-                    "seeds": cfg.seeds,
-                    "base_seed": cfg.seed,
-                    "task_episodes": cfg.playworld_task_episodes,
-                    "babbling_episodes": cfg.babbling_episodes,
-                    "acquisition_episodes": cfg.acquisition_episodes,
-                    "progress": False,
-                    **cfg.playworld_kwargs,
-                    "subgoal_rule": r,
-                    "engine": cfg.engine,
-                    **LEARNER_PRESETS[learner],
-                }
-                if "tasks" in kw:
-                    kw["tasks"] = tuple(kw["tasks"])
+                kw = {**base, "subgoal_rule": r, "engine": cfg.engine, **LEARNER_PRESETS[learner]}
                 pcfg = pw.PlayworldConfig(**kw)
                 pcfg.validate()
                 pw_tasks += [(pcfg, i) for i in range(cfg.seeds)]
@@ -418,7 +371,7 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
     if cfg.figures:
         plot_subgoals(results, out / "subgoals.png")
     write_text(out / "table.md", format_tables(results))
-    atomic_write_bytes(out / "results.json", json.dumps(results, indent=1).encode())
+    write_json(out / "results.json", results)
     timing = {
         "jobs": jobs,
         "wall_s": t_end - t0,
@@ -426,7 +379,7 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
         "tasks_s": t_tasks - t_dev,
         "playworld_s": t_end - t_pw0,
     }
-    atomic_write_bytes(out / "timing.json", json.dumps(timing, indent=1).encode())
+    write_json(out / "timing.json", timing)
     results["timing"] = timing
     return results
 
@@ -434,15 +387,16 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
 # --- command line ---------------------------------------------------------------------------------
 def add_cli(subparsers: Any) -> None:
     """Register ``smile-sb3 reproduce compare``."""
-    p = subparsers.add_parser(
+    add_config_parser(
+        subparsers,
+        CompareConfig,
+        _run_cli,
         "compare",
         help="SMILe against other subgoal-discovery rules (betweenness, eigenoptions, ...)",
         description="Develop options with every subgoal rule (same babbling, acquisition and "
         "task learner), learn the Table 1 tasks (and Playworld stage two) with them, and "
         "write results.json, table.md and subgoals.png to --out.",
     )
-    add_dataclass_args(p, CompareConfig, overrides=CHOICES)
-    p.set_defaults(func=_run_cli)
 
 
 def _run_cli(args: Any) -> int:

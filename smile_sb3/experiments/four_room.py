@@ -1,44 +1,26 @@
 """Four-Room, SMILe §4.1: Table 1 (learning steps over random goals), Fig. 3 (subgoal density).
 
-Protocol (paper §4.1; `shared/ENVIRONMENTS.md`, "Table 1 protocol"):
+The Table 1 protocol (paper §4.1; `shared/ENVIRONMENTS.md`), run on
+:mod:`~smile_sb3.experiments.protocol`:
 
-1. *Development.* For each development seed, SMILe develops ``skills`` (4) options on the
-   task-free Four-Room (``SMILe(env, seed=...)`` with its defaults). The *Random* baseline draws
-   ``skills`` distinct random goal states and learns an option to each with the same
-   acquisition procedure and budget: ``SMILe.acquire(subgoal, seed, record)`` of a fresh SMILe
-   instance, the options added in sequence, so that a later random option can call the earlier
-   ones exactly as SMILe's options can. Random options skip babbling and motivating (they need
-   no model), and their initiation sets follow SMILe's rule (the most visited states of their
-   own acquisition phase).
-2. *Tasks.* ``goals`` goal states are drawn once (uniform over the free cells other than the
-   start; shared by all methods and development seeds). For each development seed, goal and
-   method -- Q-learning with primitives (``q_learning``), with primitives + the random options
-   (``random``), with primitives + the SMILe options (``smile``) -- a fresh
-   :class:`~smile_sb3.OptionQLearning` learns from scratch for ``episodes`` (100) episodes
-   from the start corner on ``OptionsWrapper(TimeLimit(FourRoomEnv(goal=g), step_cap))``; the
-   sum of primitive steps over the episodes is recorded. The learner has
-   ``OptionQLearning``'s defaults (interruption, intra-option learning, primitive-first ties);
-   ``paper_literal=True`` (``--paper-literal``) gives the paper's SMDP Q-learning with random
-   ties and, with ``option_termination="auto"`` (the default), options that stop only at their
-   subgoal (otherwise ``"learned"``, SMILe's default);
-   ``benchmarks/results/four_room_paper_literal`` and ``benchmarks/results/four_room`` hold the
-   two. With
-   ``engine="compiled"`` (the default) the same learner runs on the compiled engine
-   (:mod:`smile_sb3.engine`, the task's ``TabularWorld`` and the options as arrays), in batches
-   of tasks per worker process: the same distribution of results, about 50 times faster;
-   ``engine="python"`` runs the reference. The engine covers development too: SMILe's
-   babbling and acquisition and the Random options' acquisition run on the engine
-   (``SMILe(engine="auto")``; with ``acquisition_start="uniform"`` from a uniform-start
-   world) or, with ``engine="python"``, on the wrappers (``SMILe(engine="python")``, the
-   results of before the engine developed); ``results.json``'s ``engines`` says which engine
-   each stage (``development``, ``tasks``) used.
-3. *Report.* Mean and max over goals per development seed; the mean over seeds with a 95%
-   bootstrap CI across seeds, the paper's numbers beside them, and the ratios to Q-learning;
-   Fig. 3 (subgoal density over ``density_runs`` development runs) and learning curves.
-   Also the exact diffusion time (Machado et al. 2017) of each option set.
+1. *Development.* Per development seed, SMILe develops ``skills`` (4) options on the task-free
+   Four-Room; the *Random* baseline learns options to ``skills`` distinct random goal states with
+   SMILe's own acquisition (``SMILe.acquire``: the same procedure, budget and initiation-set
+   rule, no babbling), added in sequence so that a later option can call the earlier ones.
+2. *Tasks.* ``goals`` goal states, drawn once and shared by every method and seed. Per seed, goal
+   and method (Q-learning with primitives; with primitives + the Random options; with primitives
+   + the SMILe options) a fresh task learner learns from scratch for ``episodes`` (100) episodes
+   from the start corner; the cost is the sum of its primitive steps. ``--paper-literal``: the
+   paper's SMDP Q-learning with random ties and, with ``option_termination="auto"``, options
+   that stop only at their subgoal (``benchmarks/results/four_room_paper_literal``; the
+   defaults: ``benchmarks/results/four_room``). ``--engine`` runs both stages on the compiled
+   engine (the default) or the Python reference; ``results.json``'s ``engines`` says which ran.
+3. *Report.* Per seed the mean and max over goals; the mean over seeds with a 95% bootstrap CI
+   across seeds, beside the paper's numbers, and the ratios to Q-learning; Fig. 3 (subgoal
+   density over ``density_runs`` development runs), learning curves, and the exact diffusion
+   time (Machado et al. 2017) of each option set.
 
-Every task is seeded from ``(seed, development seed, goal index, method)`` by
-``np.random.SeedSequence``, so results are identical whatever ``jobs`` is.
+Every task is seeded by what it is (``task_seed``), so results are identical whatever ``jobs``.
 
 Command line::
 
@@ -50,6 +32,7 @@ from __future__ import annotations
 import json
 import time
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
@@ -71,10 +54,19 @@ from smile_sb3.experiments.protocol import (
     run_goal_tasks,
     task_engine,
 )
-from smile_sb3.experiments.report import grid_panel, pyplot, save_figure, write_text
-from smile_sb3.experiments.runner import Backend
+from smile_sb3.experiments.report import (
+    cell_text,
+    ci_cell,
+    ci_cells,
+    grid_panel,
+    pyplot,
+    save_figure,
+    table,
+    write_json,
+    write_text,
+)
+from smile_sb3.experiments.runner import start
 from smile_sb3.experiments.settings import (
-    CHOICES,
     KEY_BOOT,
     KEY_TASK,
     METHODS,
@@ -82,7 +74,7 @@ from smile_sb3.experiments.settings import (
     FigureSettings,
     ProtocolSettings,
     RunSettings,
-    add_dataclass_args,
+    add_config_parser,
     check_engine,
     check_ints,
     check_jobs,
@@ -178,6 +170,25 @@ class FourRoomConfig(ProtocolSettings, RunSettings, FigureSettings, DiffusionSet
         """The fields that determine the results (``jobs``, ``out``, ``progress`` do not)."""
         return results_config(self, ("jobs", "out", "progress", "figures"))
 
+    @classmethod
+    def of_map(
+        cls,
+        source: Any,
+        map_name: str,
+        seed: int,
+        skills: int,
+        fixed: Mapping[str, Any],
+        overrides: Mapping[str, Any],
+    ) -> FourRoomConfig:
+        """The Table 1 configuration of one map of an experiment that runs the protocol on
+        several (``source``: its goals, budget, ``engine`` and ``four_room_kwargs``), with no
+        progress bars nor figures; ``fixed``, then ``source.four_room_kwargs``, then
+        ``overrides`` replace fields, in that order."""
+        same = ("goals", "seeds", "episodes", "babbling_episodes", "acquisition_episodes", "engine")
+        kw = {k: getattr(source, k) for k in same}
+        kw.update(seed=seed, skills=skills, map=map_name, progress=False, figures=False)
+        return cls(**{**kw, **fixed, **source.four_room_kwargs, **overrides})
+
 
 # --- aggregation -------------------------------------------------------------------------------
 def summarise(totals: np.ndarray, seed: int) -> dict[str, Any]:
@@ -203,15 +214,15 @@ def summarise(totals: np.ndarray, seed: int) -> dict[str, Any]:
     for m in METHODS[1:]:
         r = rows[m]
         out["ratios"][m] = {
-            "mean": r["ratio_mean"],
-            "mean_ci": r["ratio_mean_ci"],
-            "max": r["ratio_max"],
-            "max_ci": r["ratio_max_ci"],
+            **{k: r[f"ratio_{k}"] for k in ("mean", "mean_ci", "max", "max_ci")},
             "paper_mean": PAPER_TABLE1[m][0] / PAPER_TABLE1["q_learning"][0],
             "paper_max": PAPER_TABLE1[m][1] / PAPER_TABLE1["q_learning"][1],
             "per_goal_win_rate": r["win_rate"],
         }
     return out
+
+
+MEAN_MAX = ("mean", "max")
 
 
 def _e4(x: float) -> str:
@@ -220,37 +231,28 @@ def _e4(x: float) -> str:
 
 def format_table(results: dict[str, Any]) -> str:
     """The markdown Table 1 (ours with 95% CIs beside the paper's) and the ratio table."""
-    s = results["summary"]
-    cfg = results["config"]
-    n_seeds = cfg["seeds"]
+    s, cfg = results["summary"], results["config"]
+    ours = [
+        [METHOD_LABELS[m], *ci_cells(r, MEAN_MAX, _e4), _e4(r["paper_mean"]), _e4(r["paper_max"])]
+        for m, r in s["methods"].items()
+    ]
+    ratios = []
+    for m in ("smile", "random"):
+        r, label = s["ratios"][m], f"{METHOD_LABELS[m].split(' ')[0]} / Q-Learning"
+        paper = [f"{r['paper_mean']:.3f}", f"{r['paper_max']:.3f}"]
+        ratios.append(
+            [label, *ci_cells(r, MEAN_MAX), *paper, f"{100 * r['per_goal_win_rate']:.1f}%"]
+        )
+    columns = ["Mean (ours)", "Max (ours)", "Mean (paper)", "Max (paper)"]
     lines = [
         f"Table 1 (Four-Room, {cfg['goals']} random goals, sum of primitive steps over the first "
-        f"{cfg['episodes']} episodes; ours: mean over {n_seeds} development seeds "
+        f"{cfg['episodes']} episodes; ours: mean over {cfg['seeds']} development seeds "
         "[95% bootstrap CI across seeds])",
         "",
-        "| Algorithm | Mean (ours) | Max (ours) | Mean (paper) | Max (paper) |",
-        "|---|---|---|---|---|",
-    ]
-    for m in METHODS:
-        r = s["methods"][m]
-        lines.append(
-            f"| {METHOD_LABELS[m]} | {_e4(r['mean'])} [{_e4(r['mean_ci'][0])}, "
-            f"{_e4(r['mean_ci'][1])}] | {_e4(r['max'])} [{_e4(r['max_ci'][0])}, "
-            f"{_e4(r['max_ci'][1])}] | {_e4(r['paper_mean'])} | {_e4(r['paper_max'])} |"
-        )
-    lines += [
+        *table(["Algorithm", *columns], ours),
         "",
-        "| Ratio | Mean (ours) | Max (ours) | Mean (paper) | Max (paper) | goals where better |",
-        "|---|---|---|---|---|---|",
+        *table(["Ratio", *columns, "goals where better"], ratios),
     ]
-    for m in ("smile", "random"):
-        r = s["ratios"][m]
-        lines.append(
-            f"| {METHOD_LABELS[m].split(' ')[0]} / Q-Learning | {r['mean']:.3f} "
-            f"[{r['mean_ci'][0]:.3f}, {r['mean_ci'][1]:.3f}] | {r['max']:.3f} "
-            f"[{r['max_ci'][0]:.3f}, {r['max_ci'][1]:.3f}] | {r['paper_mean']:.3f} | "
-            f"{r['paper_max']:.3f} | {100 * r['per_goal_win_rate']:.1f}% |"
-        )
     dt = results.get("diffusion_time")
     if dt:
         lines += [
@@ -258,16 +260,14 @@ def format_table(results: dict[str, Any]) -> str:
             "Diffusion time (Machado et al. 2017; exact; uniform random policy over available "
             "actions; mean over development seeds [min, max])",
             "",
-            "| Option set | primitive steps | decisions |",
-            "|---|---|---|",
         ]
+        rows = []
         for m in METHODS:
-            p = np.asarray(dt[m]["primitive"])
-            d = np.asarray(dt[m]["decisions"])
-            lines.append(
-                f"| {METHOD_LABELS[m]} | {p.mean():.4g} [{p.min():.4g}, {p.max():.4g}] | "
-                f"{d.mean():.4g} [{d.min():.4g}, {d.max():.4g}] |"
+            xs = [np.asarray(dt[m][unit]) for unit in ("primitive", "decisions")]
+            rows.append(
+                [METHOD_LABELS[m], *(ci_cell(x.mean(), [x.min(), x.max()], ".4g") for x in xs)]
             )
+        lines += table(["Option set", "primitive steps", "decisions"], rows)
     return "\n".join(lines) + "\n"
 
 
@@ -307,15 +307,7 @@ def plot_subgoal_density(cfg: FourRoomConfig, subgoals: list[list[int]], path: P
     for s in range(env.n_states):
         if total[s] > 0:
             r, c = env.cell(s)
-            ax.text(
-                c,
-                r,
-                str(total[s]),
-                color="white" if img[r, c] < 0.5 * np.nanmax(img) else "black",
-                ha="center",
-                va="center",
-                fontsize=7,
-            )
+            cell_text(ax, c, r, str(total[s]), img[r, c] < 0.5 * np.nanmax(img))
     fig.colorbar(im, ax=ax, fraction=0.046, pad=0.03, label="subgoals per development run")
     for k in range(cfg.skills):
         grid_panel(fig.add_subplot(gs[k % 2, 2 + k // 2]), env, counts[k], f"skill {k + 1}")
@@ -356,12 +348,8 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
     Returns:
         the results dict (also in ``results.json``).
     """
-    cfg.validate()
-    t_start = time.perf_counter()
-    out = Path(cfg.out)
-    out.mkdir(parents=True, exist_ok=True)
-    jobs = check_jobs(cfg.jobs)
-    backend = Backend(jobs, cfg.progress)
+    t_start, out, backend = start(cfg)
+    jobs = backend.jobs
     # 1. development (SMILe: max(seeds, density_runs) runs; Random: seeds runs)
     n_smile = max(cfg.seeds, cfg.density_runs)
     dev_tasks = [("smile", cfg, d, False) for d in range(n_smile)]
@@ -374,10 +362,9 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
         "smile": [d["options"] for d in smile_dev[: cfg.seeds]],
         "random": [d["options"] for d in random_dev],
     }
-    opt_dir = out / "options"
     for m, blobs in option_bytes.items():
         for d, hx in enumerate(blobs):
-            atomic_write_bytes(opt_dir / f"{m}_dev{d}.zip", bytes.fromhex(hx))
+            atomic_write_bytes(out / "options" / f"{m}_dev{d}.zip", bytes.fromhex(hx))
     # 2. tasks
     goals = draw_goals(cfg).tolist()
     sets = {(m, d): hx for m, blobs in option_bytes.items() for d, hx in enumerate(blobs)}
@@ -430,12 +417,12 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
         },
         "goals": goals,
         "development": {
-            "smile": [{k: v for k, v in d.items() if k != "options"} for d in smile_dev],
-            "random": [{k: v for k, v in d.items() if k != "options"} for d in random_dev],
+            m: [{k: v for k, v in d.items() if k != "options"} for d in runs]
+            for m, runs in (("smile", smile_dev), ("random", random_dev))
         },
         "subgoal_cells": {
-            "smile": [[list(env.cell(s)) for s in d["subgoals"]] for d in smile_dev[: cfg.seeds]],
-            "random": [[list(env.cell(s)) for s in d["subgoals"]] for d in random_dev],
+            m: [[list(env.cell(s)) for s in d["subgoals"]] for d in runs]
+            for m, runs in (("smile", smile_dev[: cfg.seeds]), ("random", random_dev))
         },
         "summary": summarise(totals.astype(np.float64), cfg.seed),
         "totals": {m: totals[mi].tolist() for mi, m in enumerate(METHODS)},
@@ -444,15 +431,11 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
         "curves": curves,
         "diffusion_time": diffusion,
     }
+    subgoals = [d["subgoals"] for d in smile_dev]
+    results["subgoal_density"] = subgoal_counts(cfg, subgoals).tolist()
     if cfg.figures:
-        counts = plot_subgoal_density(
-            cfg, [d["subgoals"] for d in smile_dev], out / "fig3_subgoal_density.png"
-        )
-        results["subgoal_density"] = counts.tolist()
+        plot_subgoal_density(cfg, subgoals, out / "fig3_subgoal_density.png")
         plot_learning_curves(curves, cfg.episodes, out / "learning_curves.png")
-    else:
-        counts = subgoal_counts(cfg, [d["subgoals"] for d in smile_dev])
-        results["subgoal_density"] = counts.tolist()
     t_end = time.perf_counter()
     dev_steps = sum(d["primitive_steps"] for d in dev)
     timing = {
@@ -466,23 +449,24 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
         "total_primitive_steps_per_s": (task_steps + dev_steps) / max(t_end - t_start, 1e-9),
     }
     write_text(out / "table.md", format_table(results))
-    atomic_write_bytes(out / "results.json", json.dumps(results, indent=1).encode())
-    atomic_write_bytes(out / "timing.json", (json.dumps(timing, indent=1) + "\n").encode())
+    write_json(out / "results.json", results)
+    write_json(out / "timing.json", timing, newline=True)
     return results
 
 
 # --- command line ------------------------------------------------------------------------------
 def add_cli(subparsers: Any) -> None:
     """Register ``smile-sb3 reproduce four-room``."""
-    p = subparsers.add_parser(
+    add_config_parser(
+        subparsers,
+        FourRoomConfig,
+        _run_cli,
         "four-room",
         help="Four-Room Table 1 and Fig. 3 (SMILe §4.1)",
         description="Reproduce SMILe's Four-Room experiment: develop options (SMILe and random "
         "goals), learn many random goals with Q-learning with primitives / random options / "
         "SMILe options, and write results.json, timing.json, table.md and PNG figures to --out.",
     )
-    add_dataclass_args(p, FourRoomConfig, overrides=CHOICES)
-    p.set_defaults(func=_run_cli)
 
 
 def phase_runs(cfg: FourRoomConfig) -> str:

@@ -21,20 +21,13 @@
    ties (``benchmarks/results/playworld_paper_literal``; the defaults:
    ``benchmarks/results/playworld``).
 
-Options (our rule, ``option_rule="learned"``, the default; ``"smile"`` switches it off): an
-option starts only in states where its acquisition phase learned a positive value, and stops
-(``beta = 1``) on entering a state where it learned none (``SMILe(option_termination=
-"learned")``; the states are saved with the option). With SMILe's
-plain rule (initiation = most-visited acquisition states, ``beta = 1`` only at the subgoal),
-most options of a 200-episode acquisition are started in states whose greedy action is a
-tie-break among zeros ("turn left" forever) and run until ``max_option_steps``: SMILe's
-stage-two totals are then several times Q-learning's (see the benchmark notes).
-
-Step caps (ours; the paper states none): stage one keeps the registered Playworld cap of 500
-primitive steps per episode; stage two caps an episode at ``episode_step_cap`` primitive steps
-(default 10,000, far above any learned path, so that it only cuts the first, random-walk
-episodes of a task; the number of cut episodes is reported). One option execution is cut after
-``max_option_steps`` (default 200) primitive steps, in both stages.
+Our choices (the paper states none; see the fields): ``option_rule="learned"`` (an option
+starts and runs only where its acquisition learned a value; with SMILe's plain rule most options
+of a 200-episode acquisition start where their greedy action is a tie among zeros and run until
+``max_option_steps``, and SMILe's stage-two totals are several times Q-learning's: see the
+benchmark notes), and the step caps ``development_episode_steps`` (the registered 500),
+``episode_step_cap`` (10,000: it only cuts the first, random-walk episodes of a task; the cut
+episodes are reported) and ``max_option_steps`` (200, in both stages).
 
 Outputs (in ``--out``): ``results.json`` (deterministic: identical for every ``--jobs``),
 ``summary.md``, ``fig5_events.png`` (and ``fig5_timelines.json``: ``{run: {phase: [[step,
@@ -46,7 +39,6 @@ event], ...]}}``), ``fig6_steps_per_episode.png``,
 from __future__ import annotations
 
 import argparse
-import json
 import time
 import warnings
 from collections.abc import Sequence
@@ -61,16 +53,18 @@ from gymnasium.wrappers import TimeLimit
 from smile_sb3.callbacks.development import DevelopmentCallback
 from smile_sb3.discovery import SUBGOAL_RULES
 from smile_sb3.envs.playworld import EVENT_NAMES, PlayworldEnv
-from smile_sb3.experiments.protocol import choose_engine
-from smile_sb3.experiments.report import pyplot, save_figure, write_text
+from smile_sb3.experiments.protocol import choose_engine, development_steps
+from smile_sb3.experiments.report import ci_cell, pyplot, save_figure, table, write_json, write_text
 from smile_sb3.experiments.runner import run_tasks, task_seed
 from smile_sb3.experiments.settings import (
     CHOICES,
+    SMILE_FIELDS,
     BudgetSettings,
     RunSettings,
     SkillSettings,
     TaskLearnerSettings,
     add_dataclass_args,
+    check_choice,
     check_engine,
     check_jobs,
     dataclass_from_args,
@@ -154,23 +148,15 @@ class PlayworldConfig(BudgetSettings, TaskLearnerSettings, SkillSettings, RunSet
 
     def validate(self) -> None:
         """Raise ``ValueError`` (one line, naming the field) on an invalid value."""
-        positive = {
-            "seeds": self.seeds,
-            "development_episode_steps": self.development_episode_steps,
-            "babbling_episodes": self.babbling_episodes,
-            "babbling_episode_steps": self.babbling_episode_steps,
-            "acquisition_episodes": self.acquisition_episodes,
-            "acquisition_episode_steps": self.acquisition_episode_steps,
-            "max_option_steps": self.max_option_steps,
-            "task_episodes": self.task_episodes,
-            "episode_step_cap": self.episode_step_cap,
-            "smooth": self.smooth,
-        }
-        for name, v in positive.items():
+        for name in (
+            *("seeds", "development_episode_steps", "babbling_episodes", "babbling_episode_steps"),
+            *("acquisition_episodes", "acquisition_episode_steps", "max_option_steps"),
+            *("task_episodes", "episode_step_cap", "smooth"),
+        ):
+            v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise ValueError(f"{name} must be a positive int, got {v!r}")
-        if self.option_rule not in ("smile", "learned"):
-            raise ValueError(f"option_rule must be 'smile' or 'learned', got {self.option_rule!r}")
+        check_choice("option_rule", self.option_rule, ("smile", "learned"))
         if self.subgoal_rule not in SUBGOAL_RULES or self.subgoal_rule == "hallways":
             raise ValueError(
                 f"subgoal_rule must be one of {sorted(set(SUBGOAL_RULES) - {'hallways'})} "
@@ -277,20 +263,12 @@ def _develop(cfg: PlayworldConfig, seed: int) -> tuple[SMILe, list[dict[str, Any
     base = PlayworldEnv()
     log = _EventLog(base)
     env = TimeLimit(log, max_episode_steps=cfg.development_episode_steps)
+    own = ("babbling_episode_steps", "min_prominence", "max_option_steps")
     agent = SMILe(
         env,
         seed=seed,
-        babbling_episodes=cfg.babbling_episodes,
-        babbling_episode_steps=cfg.babbling_episode_steps,
-        min_prominence=cfg.min_prominence,
-        acquisition_episodes=cfg.acquisition_episodes,
-        acquisition_episode_steps=cfg.acquisition_episode_steps,
-        learning_rate=cfg.learning_rate,
-        exploration_rate=cfg.exploration_rate,
-        gamma=cfg.gamma,
-        max_option_steps=cfg.max_option_steps,
+        **{k: getattr(cfg, k) for k in (*SMILE_FIELDS, *own)},
         option_termination="learned" if cfg.option_rule == "learned" else "subgoal",
-        subgoal_rule=cfg.subgoal_rule,
         engine="python",  # STAGE_ONE_PYTHON says why
     )
     recorder = _PhaseRecorder(log)
@@ -411,21 +389,15 @@ def run_seed(task: tuple[PlayworldConfig, int]) -> dict[str, Any]:
         {'q_learning': 2, 'smile': 2}
     """
     cfg, i = task
-    seeds = {
-        "development": task_seed(cfg.base_seed, i, 0),
-        "q_learning": task_seed(cfg.base_seed, i, 1),
-        "smile": task_seed(cfg.base_seed, i, 2),
-    }
+    roles = ("development", "q_learning", "smile")
+    seeds = {role: task_seed(cfg.base_seed, i, k) for k, role in enumerate(roles)}
     t0 = time.perf_counter()
     agent, phases, env = _develop(cfg, seeds["development"])
     t_dev = time.perf_counter() - t0
     options = agent.options
     dev_lengths = [n for ph in phases for n in ph["episode_lengths"]]
     dev_steps = int(sum(ph["primitive_steps"] for ph in phases))
-    rec_steps = sum(
-        int(r.steps.get("babbling_primitive", 0)) + int(r.steps.get("acquisition_primitive", 0))
-        for r in agent.records
-    )
+    rec_steps = development_steps(agent.records)
     if rec_steps != dev_steps:  # pragma: no cover (the two counts are of the same steps)
         raise RuntimeError(
             f"development step counts disagree: log {dev_steps}, records {rec_steps}"
@@ -577,13 +549,8 @@ def analyse(cfg: PlayworldConfig, runs: Sequence[dict[str, Any]]) -> dict[str, A
     agg["tasks"] = {
         str(task): {
             learner: {
-                "steps": seed_stat([p["tasks"][str(task)][learner]["steps"] for p in per_seed], 0),
-                "mean_steps_last_100": seed_stat(
-                    [p["tasks"][str(task)][learner]["mean_steps_last_100"] for p in per_seed], 0
-                ),
-                "capped_episodes": seed_stat(
-                    [p["tasks"][str(task)][learner]["capped_episodes"] for p in per_seed], 0
-                ),
+                key: seed_stat([p["tasks"][str(task)][learner][key] for p in per_seed], 0)
+                for key in ("steps", "mean_steps_last_100", "capped_episodes")
             }
             for learner in LEARNERS
         }
@@ -740,9 +707,7 @@ def _plot(cfg: PlayworldConfig, runs: Sequence[dict[str, Any]], out: Path) -> li
 
 # --- summary -------------------------------------------------------------------------------------
 def _fmt(st: dict[str, Any], digits: int = 0) -> str:
-    f = f"{{:,.{digits}f}}"
-    lo, hi = st["ci95"]
-    return f"{f.format(st['mean'])} [{f.format(lo)}, {f.format(hi)}]"
+    return ci_cell(st["mean"], st["ci95"], f",.{digits}f")
 
 
 def _summary(cfg: PlayworldConfig, results: dict[str, Any], runs: Sequence[dict[str, Any]]) -> str:
@@ -772,47 +737,42 @@ def _summary(cfg: PlayworldConfig, results: dict[str, Any], runs: Sequence[dict[
         "",
         "## Stage two per task (primitive steps summed over the task's episodes)",
         "",
-        "| task | Q-learning steps | SMILe steps | Q-learning last-100 mean | "
-        f"SMILe last-100 mean | capped episodes ({cfg.episode_step_cap:,} steps), Q / SMILe |",
-        "|---|---|---|---|---|---|",
     ]
+    rows = []
     for task in cfg.tasks:
-        t = agg["tasks"][str(task)]
-        lines.append(
-            f"| {task} | {_fmt(t['q_learning']['steps'])} | {_fmt(t['smile']['steps'])} | "
-            f"{_fmt(t['q_learning']['mean_steps_last_100'], 1)} | "
-            f"{_fmt(t['smile']['mean_steps_last_100'], 1)} | "
-            f"{t['q_learning']['capped_episodes']['mean']:.1f} / "
-            f"{t['smile']['capped_episodes']['mean']:.1f} |"
-        )
-    lines += ["", "## Per seed", ""]
-    lines.append(
-        "| run | dev episodes | dev steps | skills | Q total | SMILe total | ratio | crossover "
-        "episode (task) |"
-    )
-    lines.append("|---|---|---|---|---|---|---|---|")
+        q, s = (agg["tasks"][str(task)][learner] for learner in LEARNERS)
+        steps = [_fmt(q["steps"]), _fmt(s["steps"])]
+        last = [_fmt(q["mean_steps_last_100"], 1), _fmt(s["mean_steps_last_100"], 1)]
+        capped = f"{q['capped_episodes']['mean']:.1f} / {s['capped_episodes']['mean']:.1f}"
+        rows.append([task, *steps, *last, capped])
+    header = ["task", "Q-learning steps", "SMILe steps", "Q-learning last-100 mean"]
+    header += [
+        "SMILe last-100 mean",
+        f"capped episodes ({cfg.episode_step_cap:,} steps), Q / SMILe",
+    ]
+    lines += [*table(header, rows), "", "## Per seed", ""]
+    rows = []
     for p in per:
         c = p["crossover_episode"]
-        lines.append(
-            f"| {p['run']} | {p['development_episodes']:,} | {p['development_steps']:,} | "
-            f"{p['n_skills']} | {p['q_total']:,} | {p['smile_total']:,} | "
-            f"{p['final_ratio_q_over_smile']:.2f} | "
-            f"{'none' if c is None else str(c) + ' (' + str(p['crossover_task']) + ')'} |"
-        )
+        dev = [f"{p[k]:,}" for k in ("development_episodes", "development_steps")]
+        totals = [f"{p[k]:,}" for k in ("q_total", "smile_total")]
+        crossover = "none" if c is None else f"{c} ({p['crossover_task']})"
+        ratio = f"{p['final_ratio_q_over_smile']:.2f}"
+        rows.append([p["run"], *dev, p["n_skills"], *totals, ratio, crossover])
+    header = ["run", "dev episodes", "dev steps", "skills", "Q total", "SMILe total", "ratio"]
+    lines += table([*header, "crossover episode (task)"], rows)
     lines += ["", "## Skills (subgoals) of each seed", ""]
     for r in runs:
         lines.append(f"- run {r['run']}:")
         for sk in r["development"]["skills"]:
             lines.append(f"  {sk['skill']}. {sk['description']}")
     lines += ["", "## Events per babbling phase (mean over seeds; Fig. 5 shows run 0)", ""]
-    lines.append("| phase | seeds | skills | " + " | ".join(EVENT_NAMES) + " |")
-    lines.append("|---|---|---|" + "---|" * len(EVENT_NAMES))
-    for row in agg["babbling_event_counts"]:
-        lines.append(
-            f"| {row['phase']} | {row['seeds']} | {row['mean_skills']:.1f} | "
-            + " | ".join(f"{row['mean_counts'][ev]:.1f}" for ev in EVENT_NAMES)
-            + " |"
-        )
+    rows = [
+        [row["phase"], row["seeds"], f"{row['mean_skills']:.1f}"]
+        + [f"{row['mean_counts'][ev]:.1f}" for ev in EVENT_NAMES]
+        for row in agg["babbling_event_counts"]
+    ]
+    lines += table(["phase", "seeds", "skills", *EVENT_NAMES], rows)
     lines += [
         "",
         "## Protocol (choices that are ours)",
@@ -906,9 +866,9 @@ def run(cfg: PlayworldConfig) -> dict[str, Any]:
             for r in runs
         ],
     }
-    atomic_write_bytes(out / "results.json", (json.dumps(results, indent=1) + "\n").encode())
+    write_json(out / "results.json", results, newline=True)
     timelines = {str(r["run"]): r["development"]["fig5_timelines"] for r in runs}
-    atomic_write_bytes(out / "fig5_timelines.json", (json.dumps(timelines) + "\n").encode())
+    write_json(out / "fig5_timelines.json", timelines, indent=None, newline=True)
     arrays: dict[str, np.ndarray] = {
         "development_steps": np.asarray([r["development"]["primitive_steps"] for r in runs]),
     }
@@ -928,7 +888,7 @@ def run(cfg: PlayworldConfig) -> dict[str, Any]:
         "jobs": check_jobs(cfg.jobs),
         "per_run": seconds,
     }
-    atomic_write_bytes(out / "timing.json", (json.dumps(timing, indent=1) + "\n").encode())
+    write_json(out / "timing.json", timing, newline=True)
     return results
 
 

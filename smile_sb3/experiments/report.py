@@ -1,30 +1,51 @@
 """The experiments' reports: markdown cells and tables, and the pieces of their figures.
 
-Each experiment keeps the layout of its own tables and figures; the pieces they share live here:
-a bootstrap interval as a markdown cell (:func:`ci_cell`), a markdown table (:func:`table`),
-matplotlib without a display (:func:`pyplot`), a figure written and closed
-(:func:`save_figure`), and a Four-Room map coloured by per-cell counts (:func:`grid_panel`).
+Each experiment keeps the layout of its own tables and figures; the pieces they share live here.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+import json
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["ci_cell", "grid_panel", "pyplot", "save_figure", "table", "write_text"]
+__all__ = [
+    "cell_text",
+    "ci_cell",
+    "ci_cells",
+    "grid_panel",
+    "pyplot",
+    "save_figure",
+    "table",
+    "write_json",
+    "write_text",
+]
 
 
-def ci_cell(value: float, ci: Sequence[float], spec: str = ".3f") -> str:
-    """``value [low, high]`` with the format ``spec``.
+def ci_cell(value: float, ci: Sequence[float], spec: str | Callable[[float], str] = ".3f") -> str:
+    """``value [low, high]``, each formatted with ``spec`` (a format spec or a function).
 
     Example:
-        >>> ci_cell(0.5, [0.25, 0.75])
-        '0.500 [0.250, 0.750]'
+        >>> ci_cell(0.5, [0.25, 0.75]), ci_cell(2.0, [1.0, 3.0], lambda x: f"{x:g}x")
+        ('0.500 [0.250, 0.750]', '2x [1x, 3x]')
     """
-    return f"{value:{spec}} [{ci[0]:{spec}}, {ci[1]:{spec}}]"
+    f = spec if callable(spec) else lambda x: f"{x:{spec}}"
+    return f"{f(value)} [{f(ci[0])}, {f(ci[1])}]"
+
+
+def ci_cells(
+    row: Mapping[str, Any], keys: Iterable[str], spec: str | Callable[[float], str] = ".3f"
+) -> list[str]:
+    """:func:`ci_cell` of ``row[k]`` and its interval ``row[k + "_ci"]`` for each ``k`` of ``keys``.
+
+    Example:
+        >>> ci_cells({"mean": 1.0, "mean_ci": [0.5, 2.0]}, ["mean"], ".1f")
+        ['1.0 [0.5, 2.0]']
+    """
+    return [ci_cell(row[k], row[f"{k}_ci"], spec) for k in keys]
 
 
 def table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> list[str]:
@@ -46,6 +67,12 @@ def write_text(path: Path, text: str) -> None:
     from smile_sb3.options import atomic_write_bytes
 
     atomic_write_bytes(path, text.encode())
+
+
+def write_json(path: Path, obj: Any, indent: int | None = 1, newline: bool = False) -> None:
+    """Write ``json.dumps(obj, indent=indent)`` (and a final newline with ``newline``) to
+    ``path`` atomically."""
+    write_text(path, json.dumps(obj, indent=indent) + ("\n" if newline else ""))
 
 
 def pyplot() -> Any:
@@ -81,3 +108,8 @@ def grid_panel(ax: Any, env: Any, values: np.ndarray, title: str, fontsize: int 
     ax.set_xticks([])
     ax.set_yticks([])
     return im
+
+
+def cell_text(ax: Any, x: float, y: float, text: str, white: bool) -> None:
+    """Write ``text`` centred on the image cell ``(x, y)`` (7 pt), white (on dark) or black."""
+    ax.text(x, y, text, color="white" if white else "black", ha="center", va="center", fontsize=7)

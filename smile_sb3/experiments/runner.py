@@ -1,26 +1,22 @@
-"""Running an experiment's tasks: seeds, the process pool, the Ray backend, worker life-cycle.
-
-- :func:`task_seed`: a deterministic 32-bit seed from a tuple of integer keys
-  (``np.random.SeedSequence``), so that every task of an experiment is seeded by *what* it is,
-  never by the worker or the order it ran in.
-- :func:`run_tasks`: map a picklable function over tasks, in a process pool or in-process, with
-  a tqdm progress bar; results come back in task order, whatever ``jobs`` is; workers exit when
-  the parent dies.
-- :class:`Backend`: the same on a local process pool or a Ray cluster.
+"""Running an experiment's tasks: seeds (:func:`task_seed`), the process pool
+(:func:`run_tasks`), the Ray backend (:class:`Backend`); results in task order, whatever runs
+them, and no orphaned workers.
 """
 
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
 from typing import Any, TypeVar
 
 import numpy as np
 
 from smile_sb3.experiments.settings import check_jobs
 
-__all__ = ["BACKENDS", "Backend", "run_tasks", "task_seed"]
+__all__ = ["BACKENDS", "Backend", "run_tasks", "start", "task_seed"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -262,3 +258,13 @@ class Backend:
         """Shut down the Ray instance this backend started (if any)."""
         if self.started:
             self.ray.shutdown()
+
+
+def start(cfg: Any) -> tuple[float, Path, Backend]:
+    """An experiment's start: ``cfg.validate()``, the clock (``time.perf_counter()``), the folder
+    ``cfg.out`` made, and a local :class:`Backend` of ``cfg.jobs`` workers (``cfg.progress``)."""
+    cfg.validate()
+    t0 = time.perf_counter()
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    return t0, out, Backend(check_jobs(cfg.jobs), cfg.progress)

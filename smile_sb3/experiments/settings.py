@@ -2,26 +2,12 @@
 
 The ground floor of :mod:`smile_sb3.experiments` (it imports no other room of it). An
 experiment's config (``FourRoomConfig``, ``CompareConfig``, ``SweepConfig``,
-``PlayworldConfig``) is composed of these settings by inheritance, adds the fields that are its
-own, and sets its own defaults of inherited fields with :func:`with_defaults` (the field keeps
-its one declaration and its one docstring). ``FIELD_ORDER`` (a class variable of each config)
-is the order of its command-line options and of the ``config`` of its ``results.json``.
-
-- :class:`RunSettings`: where and how an experiment runs (jobs, out, progress, engine);
-- :class:`BudgetSettings`: development seeds and the babbling / acquisition budget;
-- :class:`GoalSettings`, :class:`SetSettings`: the Table 1 task protocol (goals, episodes,
-  base seed, options per set);
-- :class:`MapsSettings`: the maps of the experiments that run Table 1 on several;
-- :class:`FigureSettings`, :class:`DiffusionSettings`: what the report draws and computes;
-- :class:`TaskLearnerSettings`: the task learners (``OptionQLearning`` or its compiled twin);
-- :class:`SkillSettings`: the skill acquisition shared by both worlds;
-- :class:`ProtocolSettings`: everything :mod:`~smile_sb3.experiments.protocol` reads to develop
-  Four-Room option sets and run Four-Room goal tasks.
-
-Also here, because the lower rooms read them: the method names (:data:`METHODS`), the keys of
-the seed sequences (``KEY_*``), the engine choice values, the option-termination resolution
-(:func:`option_termination_argument`, the one place ``"auto"`` is resolved) and the generator
-of command-line options from a config (:func:`add_dataclass_args`).
+``PlayworldConfig``) inherits the settings it reads, adds its own fields, and sets its own
+defaults of inherited ones with :func:`with_defaults`; its ``FIELD_ORDER`` is the order of its
+command-line options (:func:`add_dataclass_args`) and of its ``results.json``'s ``config``.
+:class:`ProtocolSettings` is everything :mod:`~smile_sb3.experiments.protocol` reads. Also here,
+because the lower rooms read them: the method names, the seed keys (``KEY_*``), the engine
+values and the one resolution of ``option_termination="auto"``.
 """
 
 from __future__ import annotations
@@ -34,7 +20,7 @@ import itertools
 import json
 import os
 import textwrap
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
@@ -47,6 +33,7 @@ from smile_sb3.tabular import DEFAULT_MECHANISMS, PAPER_LITERAL, TIE_BREAKS
 __all__ = [
     "ENGINES",
     "METHODS",
+    "SMILE_FIELDS",
     "BudgetSettings",
     "DiffusionSettings",
     "FigureSettings",
@@ -57,7 +44,9 @@ __all__ = [
     "SetSettings",
     "SkillSettings",
     "TaskLearnerSettings",
+    "add_config_parser",
     "add_dataclass_args",
+    "check_choice",
     "check_engine",
     "check_ints",
     "check_jobs",
@@ -88,6 +77,13 @@ KEY_BOOT = 6
 KEY_REACQUIRE = 7
 KEY_BOOT_RULES = 11
 """The bootstrap key of the subgoal-rule comparison and the sweep."""
+
+SMILE_FIELDS = (
+    *("babbling_episodes", "acquisition_episodes", "acquisition_episode_steps"),
+    *("learning_rate", "exploration_rate", "gamma", "subgoal_rule"),
+)
+"""The settings fields (of :class:`BudgetSettings`, :class:`SkillSettings` and
+:class:`TaskLearnerSettings`) that both worlds pass to :class:`~smile_sb3.SMILe` by name."""
 
 ENGINES = ("compiled", "python")
 """The values of the experiments' ``engine`` field (``--engine``)."""
@@ -133,6 +129,20 @@ def check_ints(obj: Any, names: Iterable[str], minimum: int) -> None:
         v = getattr(obj, name)
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < minimum:
             raise ValueError(f"{name} must be an integer >= {minimum}, got {v!r}")
+
+
+def check_choice(name: str, value: Any, choices: Sequence[str]) -> None:
+    """Raise ``ValueError`` unless ``value`` is one of ``choices``, naming ``name``.
+
+    Example:
+        >>> check_choice("initiation", "most", ("learned", "all"))
+        Traceback (most recent call last):
+            ...
+        ValueError: initiation must be 'learned' or 'all', got 'most'
+    """
+    if value not in choices:
+        *rest, last = (repr(c) for c in choices)
+        raise ValueError(f"{name} must be {', '.join(rest)} or {last}, got {value!r}")
 
 
 def split_list(text: str) -> tuple[str, ...]:
@@ -215,10 +225,7 @@ def option_termination_argument(option_termination: str, paper_literal: bool) ->
         >>> option_termination_argument("auto", True), option_termination_argument("auto", False)
         ('subgoal', None)
     """
-    if option_termination not in OPTION_TERMINATIONS:
-        raise ValueError(
-            f"option_termination must be 'auto', 'subgoal' or 'learned', got {option_termination!r}"
-        )
+    check_choice("option_termination", option_termination, OPTION_TERMINATIONS)
     if option_termination != "auto":
         return option_termination
     return "subgoal" if paper_literal else None
@@ -387,19 +394,14 @@ class ProtocolSettings(
         check_ints(self, ("goals", "seeds", "episodes", "skills", "dev_episode_steps"), 1)
         check_ints(self, ("seed", "step_cap", "max_option_steps"), 0)
         task_learner_kwargs(self)
-        if self.acquisition_start not in ("reset", "uniform"):
-            raise ValueError(
-                f"acquisition_start must be 'reset' or 'uniform', got {self.acquisition_start!r}"
-            )
+        check_choice("acquisition_start", self.acquisition_start, ("reset", "uniform"))
         option_termination_argument(self.option_termination, self.paper_literal)
-        if self.initiation not in ("learned", "all"):
-            raise ValueError(f"initiation must be 'learned' or 'all', got {self.initiation!r}")
+        check_choice("initiation", self.initiation, ("learned", "all"))
         if self.subgoal_rule not in SUBGOAL_RULES:
             raise ValueError(
                 f"subgoal_rule must be one of {sorted(SUBGOAL_RULES)}, got {self.subgoal_rule!r}"
             )
-        if self.goal_set not in ("nonstart", "all"):
-            raise ValueError(f"goal_set must be 'nonstart' or 'all', got {self.goal_set!r}")
+        check_choice("goal_set", self.goal_set, ("nonstart", "all"))
         if not 0.0 < self.learning_rate <= 1.0:
             raise ValueError(f"learning_rate must lie in (0, 1], got {self.learning_rate}")
         if not 0.0 <= self.exploration_rate <= 1.0:
@@ -416,26 +418,14 @@ class ProtocolSettings(
         """Keyword arguments of :class:`~smile_sb3.SMILe` (development and Random options);
         ``engine`` from the config's ``engine`` field (:class:`RunSettings`; ``"compiled"`` for
         a config without one) through :func:`development_engine_argument`."""
-        kw: dict[str, Any] = {
-            "babbling_episodes": self.babbling_episodes,
-            "acquisition_episodes": self.acquisition_episodes,
-            "acquisition_episode_steps": self.acquisition_episode_steps,
-            "acquisition_start_walk": self.acquisition_start_walk,
-            "initiation_coverage": self.initiation_coverage,
-            "interest_gamma": self.interest_gamma,
-            "local_interest": self.local_interest,
-            "subgoal_rule": self.subgoal_rule,
-            "learning_rate": self.learning_rate,
-            "exploration_rate": self.exploration_rate,
-            "gamma": self.gamma,
-            "max_option_steps": self.option_cap,
-            "option_termination": option_termination_argument(
-                self.option_termination, self.paper_literal
-            ),
-            "engine": development_engine_argument(getattr(self, "engine", "compiled")),
-        }
-        kw.update(self.smile_kwargs)
-        return kw
+        own = ("acquisition_start_walk", "initiation_coverage", "interest_gamma", "local_interest")
+        kw = {k: getattr(self, k) for k in (*SMILE_FIELDS, *own)}
+        kw["max_option_steps"] = self.option_cap
+        kw["option_termination"] = option_termination_argument(
+            self.option_termination, self.paper_literal
+        )
+        kw["engine"] = development_engine_argument(getattr(self, "engine", "compiled"))
+        return {**kw, **self.smile_kwargs}
 
     @property
     def option_cap(self) -> int | None:
@@ -556,28 +546,29 @@ def add_dataclass_args(
             continue
         default = getattr(inst, name)
         text = docs.get(name, "").replace("``", "").rstrip(".")
-        kwargs: dict[str, Any]
+        kwargs: dict[str, Any] = {"default": default, "help": f"{text} (default: {default})"}
         if isinstance(default, bool):
-            kwargs = {
-                "action": argparse.BooleanOptionalAction,
-                "default": default,
-                "help": f"{text} (default: {default})",
-            }
+            kwargs["action"] = argparse.BooleanOptionalAction
         elif isinstance(default, dict):
-            kwargs = {
-                "type": json.loads,
-                "default": dict(default),
-                "metavar": "JSON",
-                "help": f"{text} (a JSON object; default: {json.dumps(default)})",
-            }
+            kwargs.update(type=json.loads, default=dict(default), metavar="JSON")
+            kwargs["help"] = f"{text} (a JSON object; default: {json.dumps(default)})"
         else:
-            kwargs = {
-                "type": type(default),
-                "default": default,
-                "help": f"{text} (default: {default})",
-            }
+            kwargs["type"] = type(default)
         kwargs.update((overrides or {}).get(name, {}))
         parser.add_argument("--" + name.replace("_", "-"), **kwargs)
+
+
+def add_config_parser(
+    subparsers: Any, cls: type, run_cli: Callable[[Any], int], name: str, **texts: Any
+) -> Any:
+    """Register the sub-command ``name`` (``texts``: ``add_parser``'s ``help`` and
+    ``description``; ``overrides``: :func:`add_dataclass_args`', default :data:`CHOICES`), with
+    one option per field of the config ``cls``, run by ``run_cli(args)``; return its parser."""
+    overrides = texts.pop("overrides", CHOICES)
+    p = subparsers.add_parser(name, **texts)
+    add_dataclass_args(p, cls, overrides=overrides)
+    p.set_defaults(func=run_cli)
+    return p
 
 
 def dataclass_from_args(cls: type[T], args: Any, **extra: Any) -> T:

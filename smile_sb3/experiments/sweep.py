@@ -3,12 +3,10 @@
 ``smile-sb3 reproduce sweep`` runs the Four-Room Table 1 protocol
 (:mod:`smile_sb3.experiments.four_room`) for every combination of the factors
 
-- ``learners``: the task learner, ``smdp`` (the paper's SMDP Q-learning, random ties),
-  ``interrupt`` (+ interruption), ``intra`` (+ intra-option learning), ``both`` (both, random
-  ties) and ``both_primitives`` (both, primitive-first ties: ``OptionQLearning``'s defaults);
+- ``learners``: the task learner (:data:`LEARNERS`: ``smdp`` is the paper's SMDP Q-learning,
+  ``both_primitives`` ``OptionQLearning``'s defaults);
 - ``epsilons``: the task learners' exploration rate;
-- ``initiations``: the options' initiation sets, ``most_visited`` (SMILe's rule) or ``all``
-  (every state but the subgoal; ``FourRoomConfig.initiation = "all"``);
+- ``initiations``: the options' initiation sets, ``most_visited`` (SMILe's rule) or ``all``;
 - ``terminations``: SMILe's ``option_termination``, ``subgoal`` (the paper) or ``learned``;
 - ``skills``: an integer (that many options) or ``flat`` (develop until the interest function
   flattens, at most ``max_skills`` options; the Random baseline gets as many options as SMILe
@@ -49,7 +47,7 @@ import dataclasses
 import itertools
 import json
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, ClassVar
@@ -62,11 +60,10 @@ from smile_sb3.experiments.protocol import (
     apply_initiation,
     develop,
     development_engines,
-    draw_goals,
+    goals_and_engines,
     run_goal_tasks,
-    task_engine,
 )
-from smile_sb3.experiments.report import pyplot, write_text
+from smile_sb3.experiments.report import cell_text, ci_cells, pyplot, table, write_json, write_text
 from smile_sb3.experiments.runner import BACKENDS, Backend
 from smile_sb3.experiments.settings import (
     CHOICES,
@@ -77,7 +74,7 @@ from smile_sb3.experiments.settings import (
     MapsSettings,
     Q,
     RunSettings,
-    add_dataclass_args,
+    add_config_parser,
     check_engine,
     check_ints,
     check_jobs,
@@ -87,7 +84,7 @@ from smile_sb3.experiments.settings import (
     with_defaults,
 )
 from smile_sb3.experiments.stats import curve_summary, summarise
-from smile_sb3.options import OptionSet, atomic_write_bytes
+from smile_sb3.options import OptionSet
 
 __all__ = [
     "BACKENDS",
@@ -119,7 +116,7 @@ LEARNERS: dict[str, dict[str, Any]] = {
 INITIATIONS = {"most_visited": "learned", "all": "all"}
 """``initiations`` factor -> ``FourRoomConfig.initiation``."""
 TERMINATIONS = ("subgoal", "learned")
-_Q = Q
+_FACTORS = ("learner", "epsilon", "initiation", "termination", "skills")
 
 
 @dataclass
@@ -183,39 +180,30 @@ class SweepConfig(MapsSettings, BudgetSettings, GoalSettings, RunSettings, Figur
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first bad field."""
 
-        def choice(name: str, values: tuple[str, ...], allowed: Sequence[str]) -> None:
-            if (
-                not values
-                or any(v not in allowed for v in values)
-                or len(set(values)) < len(values)
-            ):
+        def distinct(
+            name: str, values: Sequence[Any], ok: Callable[[Any], bool], what: str
+        ) -> None:
+            if not values or not all(map(ok, values)) or len(set(values)) < len(values):
                 raise ValueError(
-                    f"{name} must be a comma-separated list of distinct values from "
-                    f"{', '.join(allowed)}, got {getattr(self, name)!r}"
+                    f"{name} must be a comma-separated list of distinct {what}, got "
+                    f"{getattr(self, name)!r}"
                 )
 
-        choice("learners", self.learner_list(), tuple(LEARNERS))
-        choice("initiations", self.initiation_list(), tuple(INITIATIONS))
-        choice("terminations", self.termination_list(), TERMINATIONS)
+        for name, allowed in (
+            ("learners", tuple(LEARNERS)),
+            ("initiations", tuple(INITIATIONS)),
+            ("terminations", TERMINATIONS),
+        ):
+            values = split_list(getattr(self, name))
+            distinct(name, values, allowed.__contains__, f"values from {', '.join(allowed)}")
         try:
             eps = self.epsilon_list()
         except ValueError:
             eps = ()
-        if not eps or any(not 0.0 <= e <= 1.0 for e in eps) or len(set(eps)) < len(eps):
-            raise ValueError(
-                "epsilons must be a comma-separated list of distinct numbers in [0, 1], got "
-                f"{self.epsilons!r}"
-            )
+        distinct("epsilons", eps, lambda e: 0.0 <= e <= 1.0, "numbers in [0, 1]")
         sk = self.skills_list()
-        if (
-            not sk
-            or any(s != "flat" and not (s.isdigit() and int(s) >= 1) for s in sk)
-            or len(set(sk)) < len(sk)
-        ):
-            raise ValueError(
-                "skills must be a comma-separated list of distinct integers >= 1 or 'flat', got "
-                f"{self.skills!r}"
-            )
+        ok = lambda s: s == "flat" or (s.isdigit() and int(s) >= 1)  # noqa: E731
+        distinct("skills", sk, ok, "integers >= 1 or 'flat'")
         maps = self.map_list()
         if not maps or len(set(maps)) < len(maps):
             raise ValueError(f"maps must name distinct Four-Room maps, got {self.maps!r}")
@@ -254,31 +242,15 @@ class SweepConfig(MapsSettings, BudgetSettings, GoalSettings, RunSettings, Figur
 
         Development uses ``initiation="learned"``: the ``all`` rule is applied afterwards.
         """
-        kw: dict[str, Any] = {
-            "goals": self.goals,
-            "seeds": self.seeds,
-            "seed": seed,
-            "episodes": self.episodes,
-            "skills": self.max_skills if skills == "flat" else int(skills),
-            "map": map_name,
-            "babbling_episodes": self.babbling_episodes,
-            "acquisition_episodes": self.acquisition_episodes,
-            "engine": self.engine,
-            "progress": False,
-            "figures": False,
-            "diffusion": False,
+        rate = self.development_exploration_rate  # SMILe's, in development
+        smile_kw = {"exploration_rate": rate, "option_termination": termination}
+        over = {
+            **LEARNERS[learner],
+            "exploration_rate": rate if epsilon is None else float(epsilon),
         }
-        kw.update(self.four_room_kwargs)
-        kw.update(LEARNERS[learner])
-        kw["exploration_rate"] = (
-            self.development_exploration_rate if epsilon is None else float(epsilon)
-        )
-        kw["smile_kwargs"] = {
-            **kw.get("smile_kwargs", {}),
-            "exploration_rate": self.development_exploration_rate,
-            "option_termination": termination,
-        }
-        return fr.FourRoomConfig(**kw)
+        over["smile_kwargs"] = {**self.four_room_kwargs.get("smile_kwargs", {}), **smile_kw}
+        n = self.max_skills if skills == "flat" else int(skills)
+        return fr.FourRoomConfig.of_map(self, map_name, seed, n, {"diffusion": False}, over)
 
     def results_config(self) -> dict[str, Any]:
         drop = ("jobs", "out", "progress", "backend", "address", "figures", "report_only")
@@ -298,25 +270,12 @@ def configurations(cfg: SweepConfig) -> list[dict[str, Any]]:
         smdp|eps=0.2|init=all|term=subgoal|skills=4
         smdp|eps=0.2|init=all|term=subgoal|skills=flat
     """
+    factors = (cfg.learner_list(), cfg.epsilon_list(), cfg.initiation_list())
     out = []
-    for learner, eps, init, term, sk in itertools.product(
-        cfg.learner_list(),
-        cfg.epsilon_list(),
-        cfg.initiation_list(),
-        cfg.termination_list(),
-        cfg.skills_list(),
-    ):
+    for combo in itertools.product(*factors, cfg.termination_list(), cfg.skills_list()):
+        learner, eps, init, term, sk = combo
         name = f"{learner}|eps={eps:g}|init={init}|term={term}|skills={sk}"
-        out.append(
-            {
-                "name": name,
-                "learner": learner,
-                "epsilon": eps,
-                "initiation": init,
-                "termination": term,
-                "skills": sk,
-            }
-        )
+        out.append({"name": name, **dict(zip(_FACTORS, combo))})
     return out
 
 
@@ -384,21 +343,11 @@ def _phase(
             )
         development[f"{m}|term={term}|skills={sk}"] = rows
     # 2. tasks: each distinct task once
-    goals = {m: draw_goals(cfg.four_room(m, seed, "1")).tolist() for m in maps}
-    engines = {
-        m: task_engine(
-            cfg.engine,
-            cfg.four_room(m, seed, "1"),
-            [v for k, v in sets.items() if k[0] == m],
-            f"sweep ({m})",
-        )
-        for m in maps
-    }
+    map_cfgs = {m: cfg.four_room(m, seed, "1") for m in maps}
+    goals, engines = goals_and_engines(cfg.engine, map_cfgs, sets, "sweep")
 
     def task_of(m: str, c: dict[str, Any], method: str, d: int, gi: int) -> tuple[Any, ...]:
-        sk = (
-            None if method == _Q else (m, method, c["termination"], c["skills"], c["initiation"], d)
-        )
+        sk = None if method == Q else (m, method, c["termination"], c["skills"], c["initiation"], d)
         return (m, method, sk, c["learner"], c["epsilon"], d, gi)
 
     index: dict[tuple[Any, ...], int] = {}
@@ -517,7 +466,7 @@ def goal_breakdown(
         dev = ph["development"][f"{m}|term={conf['termination']}|skills={conf['skills']}"]
         dist = shortest_paths(m)
         goals = np.asarray(ph["goals"][m], dtype=np.int64)
-        q = np.asarray(per["totals"][_Q], dtype=np.float64)
+        q = np.asarray(per["totals"][Q], dtype=np.float64)
         s = np.asarray(per["totals"]["smile"], dtype=np.float64)
         near = np.stack(
             [
@@ -568,14 +517,21 @@ def format_breakdown(results: dict[str, Any], phase: str, name: str) -> str:
             f"#### {m} (Q-learning total per seed {r['q_total_per_seed']:.4g} steps; SMILe - Q "
             f"{r['net_per_seed']:+.4g})",
             "",
-            "| distance to nearest subgoal | share of tasks | SMILe/Q (sums) | wins | net steps |",
-            "|---|---|---|---|---|",
         ]
-        for row in r["bins"]:
-            lines.append(
-                f"| {row['distance']} | {100 * row['tasks']:.1f}% | {row['ratio']:.3f} | "
-                f"{100 * row['wins']:.1f}% | {row['net']:+.4g} |"
-            )
+        rows = []
+        for x in r["bins"]:
+            share, wins = f"{100 * x['tasks']:.1f}%", f"{100 * x['wins']:.1f}%"
+            rows.append([x["distance"], share, f"{x['ratio']:.3f}", wins, f"{x['net']:+.4g}"])
+        lines += table(
+            [
+                "distance to nearest subgoal",
+                "share of tasks",
+                "SMILe/Q (sums)",
+                "wins",
+                "net steps",
+            ],
+            rows,
+        )
         lines += [
             "",
             "Costliest SMILe goal of each seed (the max column): distance to the nearest subgoal "
@@ -623,16 +579,7 @@ def heatmap(results: dict[str, Any], path: str | Path, phase: str = "selection")
             im = ax.imshow(np.clip(grid, 0.25, 4.0), cmap="RdBu_r", norm=norm, aspect="auto")
             for (a, b), v in np.ndenumerate(grid):
                 if np.isfinite(v):
-                    dark = abs(np.log(max(v, 1e-9))) > 0.9
-                    ax.text(
-                        b,
-                        a,
-                        f"{v:.2f}",
-                        ha="center",
-                        va="center",
-                        fontsize=7,
-                        color="white" if dark else "black",
-                    )
+                    cell_text(ax, b, a, f"{v:.2f}", abs(np.log(max(v, 1e-9))) > 0.9)  # dark
             ax.set_yticks(
                 range(len(rows)),
                 [f"{lr}, eps {e:g}" if j == 0 else "" for lr, e in rows],
@@ -650,12 +597,15 @@ def heatmap(results: dict[str, Any], path: str | Path, phase: str = "selection")
 
 
 # --- report --------------------------------------------------------------------------------------
-def _ratio(r: dict[str, Any], key: str) -> str:
-    lo, hi = r[f"ratio_{key}_ci"]
-    return f"{r[f'ratio_{key}']:.3f} [{lo:.3f}, {hi:.3f}]"
+def _ratios(res: dict[str, Any]) -> list[str]:
+    """SMILe/Q mean and max, Random/Q mean and max of one summary, with their intervals."""
+    s = res["summary"]
+    return [*ci_cells(s["smile"], RATIOS), *ci_cells(s["random"], RATIOS)]
 
 
-_FACTORS = ("learner", "epsilon", "initiation", "termination", "skills")
+RATIOS = ("ratio_mean", "ratio_max")
+RATIO_COLUMNS = ("SMILe/Q mean", "SMILe/Q max", "Random/Q mean", "Random/Q max")
+CURVE_KEYS = ("episode_1", "episodes_2_10", "last_10")
 
 
 def one_factor_at_a_time(results: dict[str, Any], name: str, phase: str = "selection") -> str:
@@ -680,26 +630,16 @@ def one_factor_at_a_time(results: dict[str, Any], name: str, phase: str = "selec
         ['| skills = 2', 'm', '0.900 [0.900, 0.900]']
     """
     confs = {c["name"]: c for c in results["configurations"]}
-    table = results[phase]["configurations"]
+    done = results[phase]["configurations"]
     base = confs[name]
     rows = [("(the configuration)", name)]
     for f in _FACTORS:
         for n, c in confs.items():
-            if n in table and c[f] != base[f] and all(c[g] == base[g] for g in _FACTORS if g != f):
+            if n in done and c[f] != base[f] and all(c[g] == base[g] for g in _FACTORS if g != f):
                 v = f"{c[f]:g}" if isinstance(c[f], float) else str(c[f])
                 rows.append((f"{f} = {v}", n))
-    lines = [
-        "| change | map | SMILe/Q mean | SMILe/Q max | Random/Q mean | Random/Q max |",
-        "|---|---|---|---|---|---|",
-    ]
-    for label, n in rows:
-        for m, res in table[n].items():
-            s, r = res["summary"]["smile"], res["summary"]["random"]
-            lines.append(
-                f"| {label} | {m} | {_ratio(s, 'mean')} | {_ratio(s, 'max')} | "
-                f"{_ratio(r, 'mean')} | {_ratio(r, 'max')} |"
-            )
-    return "\n".join(lines) + "\n"
+    out = [[label, m, *_ratios(res)] for label, n in rows for m, res in done[n].items()]
+    return "\n".join(table(["change", "map", *RATIO_COLUMNS], out)) + "\n"
 
 
 def format_tables(results: dict[str, Any]) -> str:
@@ -717,26 +657,15 @@ def format_tables(results: dict[str, Any]) -> str:
     ]
 
     def block(title: str, confs: dict[str, Any], names: list[str]) -> None:
-        nonlocal lines
-        lines += ["", f"### {title}", ""]
-        lines += [
-            "| Configuration | Map | SMILe/Q mean | SMILe/Q max | Random/Q mean | Random/Q max | "
-            "wins | ep 1 | ep 2-10 | last 10 |",
-            "|---|---|---|---|---|---|---|---|---|---|",
-        ]
+        rows = []
         for name in names:
             for m, res in confs[name].items():
-                s, r, cu = res["summary"]["smile"], res["summary"]["random"], res["curves"]
-                cur = [
-                    f"{cu['smile'][k]:.0f} / {cu[_Q][k]:.0f}"
-                    for k in ("episode_1", "episodes_2_10", "last_10")
-                ]
-                lines.append(
-                    f"| {name} | {m} | {_ratio(s, 'mean')} | {_ratio(s, 'max')} | "
-                    f"{_ratio(r, 'mean')} | {_ratio(r, 'max')} | {100 * s['win_rate']:.1f}% | "
-                    + " | ".join(cur)
-                    + " |"
-                )
+                cu = res["curves"]
+                cur = [f"{cu['smile'][k]:.0f} / {cu[Q][k]:.0f}" for k in CURVE_KEYS]
+                wins = f"{100 * res['summary']['smile']['win_rate']:.1f}%"
+                rows.append([name, m, *_ratios(res), wins, *cur])
+        header = ["Configuration", "Map", *RATIO_COLUMNS, "wins", "ep 1", "ep 2-10", "last 10"]
+        lines.extend(["", f"### {title}", "", *table(header, rows)])
 
     block(
         f"Evaluation set (base seed {cfg['evaluation_seed']})",
@@ -751,11 +680,12 @@ def format_tables(results: dict[str, Any]) -> str:
     for phase in ("evaluation", "selection"):
         dev = results[phase]["development"]
         lines += ["", f"Development, {phase} set (SMILe options per seed; flattened: seeds)", ""]
-        lines += ["| Development key | options per seed | flattened |", "|---|---|---|"]
-        for key, rows in dev.items():
-            n = [len(r["smile_subgoals"]) for r in rows]
-            flat = sum(bool(r["flattened"]) for r in rows)
-            lines.append(f"| {key} | {', '.join(map(str, n))} | {flat} of {len(rows)} |")
+        rows = []
+        for key, runs in dev.items():
+            flat = sum(bool(r["flattened"]) for r in runs)
+            n = ", ".join(str(len(r["smile_subgoals"])) for r in runs)
+            rows.append([key, n, f"{flat} of {len(runs)}"])
+        lines += table(["Development key", "options per seed", "flattened"], rows)
     return "\n".join(lines) + "\n"
 
 
@@ -822,7 +752,7 @@ def run(cfg: SweepConfig) -> dict[str, Any]:
         "selection": sel,
         "evaluation": ev,
     }
-    atomic_write_bytes(out / "results.json", json.dumps(results, indent=1).encode())
+    write_json(out / "results.json", results)
     write_report(results, out, figures=cfg.figures)
     timing = {
         "backend": cfg.backend,
@@ -831,7 +761,7 @@ def run(cfg: SweepConfig) -> dict[str, Any]:
         "selection_s": t_sel - t0,
         "evaluation_s": t_end - t_sel,
     }
-    atomic_write_bytes(out / "timing.json", json.dumps(timing, indent=1).encode())
+    write_json(out / "timing.json", timing)
     results["timing"] = timing
     return results
 
@@ -839,15 +769,17 @@ def run(cfg: SweepConfig) -> dict[str, Any]:
 # --- command line --------------------------------------------------------------------------------
 def add_cli(subparsers: Any) -> None:
     """Register ``smile-sb3 reproduce sweep``."""
-    p = subparsers.add_parser(
+    add_config_parser(
+        subparsers,
+        SweepConfig,
+        _run_cli,
         "sweep",
         help="where SMILe's skills pay off: the Table 1 protocol over learner and skill factors",
         description="Run the Four-Room Table 1 protocol for every combination of the factors on "
         "a selection set, pick the best by the stated criterion, report it on the evaluation "
         "set; write results.json, table.md and timing.json to --out.",
+        overrides={**CHOICES, "backend": {"choices": BACKENDS}},
     )
-    add_dataclass_args(p, SweepConfig, overrides={**CHOICES, "backend": {"choices": BACKENDS}})
-    p.set_defaults(func=_run_cli)
 
 
 def _run_cli(args: Any) -> int:
