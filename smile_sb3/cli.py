@@ -35,6 +35,7 @@ _REPRODUCE_MODULES = (
     "smile_sb3.experiments.playworld",
     "smile_sb3.experiments.compare",
     "smile_sb3.experiments.sweep",
+    "smile_sb3.experiments.generalize",
 )
 _TOP_MODULES = ("smile_sb3.train",)
 LOCAL_INTEREST_CHOICES = ("smile", "entropy", "controllability")

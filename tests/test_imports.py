@@ -63,7 +63,7 @@ FLOORS: list[tuple[str, ...]] = [
     ),
 ]
 EXPERIMENT_FLOORS: list[tuple[str, ...]] = [
-    ("four_room", "compare", "sweep", "playworld", "_common", "_engine"),
+    ("four_room", "compare", "sweep", "playworld", "generalize", "_common", "_engine"),
     ("report", "stats"),
     ("protocol",),
     ("runner",),

@@ -35,7 +35,6 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from smile_sb3.discovery import SUBGOAL_RULES
 from smile_sb3.envs import FourRoomEnv
 from smile_sb3.experiments import four_room as fr
 from smile_sb3.experiments.protocol import (
@@ -64,6 +63,7 @@ from smile_sb3.experiments.settings import (
     GoalSettings,
     MapsSettings,
     Q,
+    RulesSettings,
     RunSettings,
     SetSettings,
     add_config_parser,
@@ -102,6 +102,7 @@ _RULE_LABELS = {
 @dataclass
 @with_defaults(out="runs/compare")
 class CompareConfig(
+    RulesSettings,
     MapsSettings,
     BudgetSettings,
     GoalSettings,
@@ -120,8 +121,6 @@ class CompareConfig(
     )
     """The order of the command-line options and of ``results.json``'s ``config``."""
 
-    rules: str = "smile,betweenness,eigenoptions,covering,random,hallways"
-    """comma-separated subgoal rules (smile_sb3.discovery)"""
     learners: str = "recommended,paper-literal"
     """comma-separated task-learner presets: recommended, paper-literal"""
     playworld: bool = True
@@ -131,20 +130,12 @@ class CompareConfig(
     playworld_kwargs: dict[str, Any] = field(default_factory=dict)
     """other PlayworldConfig fields, e.g. {"max_skills": 4}"""
 
-    def rule_list(self) -> tuple[str, ...]:
-        return split_list(self.rules)
-
     def learner_list(self) -> tuple[str, ...]:
         return split_list(self.learners)
 
     def validate(self) -> None:
         """Raise ``ValueError`` naming the first bad field."""
-        rules = self.rule_list()
-        if not rules or any(r not in SUBGOAL_RULES for r in rules):
-            raise ValueError(
-                f"rules must be a comma-separated list of {sorted(SUBGOAL_RULES)}, got "
-                f"{self.rules!r}"
-            )
+        self.check_rules()
         learners = self.learner_list()
         if not learners or any(x not in LEARNER_PRESETS for x in learners):
             raise ValueError(

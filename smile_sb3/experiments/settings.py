@@ -40,6 +40,7 @@ __all__ = [
     "GoalSettings",
     "MapsSettings",
     "ProtocolSettings",
+    "RulesSettings",
     "RunSettings",
     "SetSettings",
     "SkillSettings",
@@ -312,6 +313,27 @@ class MapsSettings:
     def map_list(self) -> tuple[str, ...]:
         """The maps, in order."""
         return split_list(self.maps)
+
+
+@dataclass
+class RulesSettings:
+    """Experiments that compare subgoal rules (:mod:`smile_sb3.discovery`) on the same worlds."""
+
+    rules: str = "smile,betweenness,eigenoptions,covering,random,hallways"
+    """comma-separated subgoal rules (smile_sb3.discovery)"""
+
+    def rule_list(self) -> tuple[str, ...]:
+        """The rules, in order."""
+        return split_list(self.rules)
+
+    def check_rules(self) -> None:
+        """Raise ``ValueError`` unless ``rules`` lists one or more of the known rules."""
+        rules = self.rule_list()
+        if not rules or any(r not in SUBGOAL_RULES for r in rules):
+            raise ValueError(
+                f"rules must be a comma-separated list of {sorted(SUBGOAL_RULES)}, got "
+                f"{self.rules!r}"
+            )
 
 
 @dataclass
