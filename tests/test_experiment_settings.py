@@ -11,6 +11,7 @@ import pytest
 
 from smile_sb3.experiments.compare import CompareConfig
 from smile_sb3.experiments.four_room import FourRoomConfig
+from smile_sb3.experiments.generalize import GeneralizeConfig
 from smile_sb3.experiments.playworld import PlayworldConfig
 from smile_sb3.experiments.settings import (
     RunSettings,
@@ -23,7 +24,7 @@ from smile_sb3.experiments.settings import (
 from smile_sb3.experiments.sweep import SweepConfig
 
 ROOT = Path(__file__).resolve().parents[1] / "smile_sb3" / "experiments"
-CONFIGS = (FourRoomConfig, CompareConfig, SweepConfig, PlayworldConfig)
+CONFIGS = (FourRoomConfig, CompareConfig, SweepConfig, PlayworldConfig, GeneralizeConfig)
 NAMESAKES = {"skills", "max_skills", "learners"}
 """Fields of the same name with another type and meaning, each an experiment's own (``skills``:
 options per set vs the sweep's list of skill counts; ``max_skills``: Playworld's cap or None vs
@@ -70,6 +71,7 @@ def test_an_experiment_sets_its_own_default_of_a_shared_field() -> None:
         "runs/compare",
         "runs/sweep",
         "runs/playworld",
+        "runs/generalize",
     }
     # the doc stays the declaring class's
     docs = dataclass_field_docs(PlayworldConfig)

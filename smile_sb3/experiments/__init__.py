@@ -12,7 +12,8 @@ One protocol, read top-down, under every experiment; the rooms, from the ground 
   summaries, markdown and figures;
 - the experiments, each composed from them: :mod:`~smile_sb3.experiments.four_room`,
   :mod:`~smile_sb3.experiments.playworld`, :mod:`~smile_sb3.experiments.compare`,
-  :mod:`~smile_sb3.experiments.sweep`. Each defines ``add_cli(subparsers)``, which registers a
+  :mod:`~smile_sb3.experiments.sweep`, :mod:`~smile_sb3.experiments.generalize` (which runs
+  compare on generated maps). Each defines ``add_cli(subparsers)``, which registers a
   ``smile-sb3 reproduce <name>`` sub-command, and a config dataclass plus a ``run(config)``
   function for use from Python.
 """
