@@ -72,6 +72,10 @@ METHODS = ("dqn", "smdp_dqn", "ppo", "smdp_ppo", "maskable_ppo")
 OPTION_METHODS = ("smdp_dqn", "smdp_ppo", "maskable_ppo")
 PAIRS = (("smdp_dqn", "dqn"), ("smdp_ppo", "ppo"), ("maskable_ppo", "ppo"))
 """(method with options, its plain twin) as the goals compare them."""
+TARGET, LARGEST, LARGEST_TARGET = 0.75, "nine_room", 0.5
+"""Issue 23's goals: options <= 0.75x the plain twin's mean steps (<= 0.5x on the largest world,
+where the option methods must also reach the threshold in every seed), with the CI's upper end
+below the twin's mean."""
 
 
 @dataclass
@@ -434,7 +438,29 @@ def summarize(rows: list[dict[str, Any]], dev: dict[str, dict[str, Any]], cfg: C
                         ),
                     }
                 )
-        out[world] = {"methods": methods, "pairs": pairs, "development": dev.get(world)}
+        goals = []
+        for p in pairs:
+            if p["options"] == "maskable_ppo":
+                continue  # today's path, for comparison only
+            a = methods[p["options"]]
+            target = LARGEST_TARGET if world == LARGEST else TARGET
+            goals.append(
+                {
+                    "options": p["options"],
+                    "plain": p["plain"],
+                    "ratio": p["ratio"],
+                    "ratio_ci": p["ratio_ci"],
+                    "target": target,
+                    "holds": bool(p["ratio"] <= target and p["ci_upper_below_plain_mean"]),
+                    "every_seed_reached": (a["reached"] == a["n"]) if world == LARGEST else None,
+                }
+            )
+        out[world] = {
+            "methods": methods,
+            "pairs": pairs,
+            "goals": goals,
+            "development": dev.get(world),
+        }
     return out
 
 
@@ -469,26 +495,21 @@ def markdown(summary: dict[str, Any], cfg: Config) -> str:
         "Goals of issue 23 (per world; ratio = mean with options / mean of the plain twin):",
         "",
     ]
-    largest = "nine_room"
     for world, ws in summary.items():
-        for p in ws["pairs"]:
-            if p["options"] == "maskable_ppo":
-                continue  # today's path, for comparison only
-            a, b = ws["methods"][p["options"]], ws["methods"][p["plain"]]
-            target = 0.5 if world == largest else 0.75
-            ok = p["ratio"] <= target and p["ci_upper_below_plain_mean"]
-            verdict = "holds" if ok else "does not hold"
+        for g in ws.get("goals", []):
+            a, b = ws["methods"][g["options"]], ws["methods"][g["plain"]]
             line = (
-                f"- {world}, {p['options']} vs {p['plain']}: {p['ratio']:.2f}x "
-                f"[{p['ratio_ci'][0]:.2f}, {p['ratio_ci'][1]:.2f}] (goal <= "
-                f"{target}x with the CI's upper end {a['ci'][1]:,.0f} below {b['mean']:,.0f}): "
-                f"**{verdict}**"
+                f"- {world}, {g['options']} vs {g['plain']}: {g['ratio']:.2f}x "
+                f"[{g['ratio_ci'][0]:.2f}, {g['ratio_ci'][1]:.2f}] (goal <= "
+                f"{g['target']}x with the CI's upper end {a['ci'][1]:,.0f} below "
+                f"{b['mean']:,.0f}): "
+                f"**{'holds' if g['holds'] else 'does not hold'}**"
             )
-            if world == largest:
-                every = a["reached"] == a["n"]
+            if g.get("every_seed_reached") is not None:
                 line += (
                     f"; every seed reached: {a['reached']}/{a['n']} "
-                    f"({'holds' if every else 'does not hold'}; plain {b['reached']}/{b['n']})"
+                    f"({'holds' if g['every_seed_reached'] else 'does not hold'}; plain "
+                    f"{b['reached']}/{b['n']})"
                 )
             lines.append(line)
     budgets = ", ".join(

@@ -861,6 +861,31 @@ def sb3_pairs(res: dict[str, Any]) -> str:
     return _table(header, rows)
 
 
+@renderer("sb3.goals", "sb3/results.json")
+def sb3_goals(res: dict[str, Any]) -> str:
+    """bench_sb3.py: issue 23's goals, holds / does not hold, per world and pair."""
+    names = {"smdp_dqn": "SMDPDQN", "smdp_ppo": "SMDPPPO", "dqn": "DQN", "ppo": "PPO"}
+    rows = []
+    for world, ws in res["summary"].items():
+        for g in ws.get("goals", []):
+            every = g.get("every_seed_reached")
+            a = ws["methods"][g["options"]]
+            rows.append(
+                [
+                    _SB3_WORLDS.get(world, world),
+                    f"{names.get(g['options'], g['options'])} <= {g['target']}x "
+                    f"{names.get(g['plain'], g['plain'])}",
+                    f"{g['ratio']:.2f} [{g['ratio_ci'][0]:.2f}, {g['ratio_ci'][1]:.2f}]",
+                    "**holds**" if g["holds"] else "does not hold",
+                    "" if every is None else f"{a['reached']}/{a['n']}: "
+                    + ("**holds**" if every else "does not hold"),
+                ]
+            )
+    header = ["World", "goal (CI's upper end below the twin's mean)", "ratio [95% CI]"]
+    header += ["verdict", "every seed reached"]
+    return _table(header, rows)
+
+
 # --- command line --------------------------------------------------------------------------------
 def _check_all(root: Path, results: Path) -> list[Mismatch]:
     bad: list[Mismatch] = []

@@ -105,3 +105,34 @@ def test_ratio_ci_brackets_the_ratio_and_widens_with_spread() -> None:
     assert 0.5 <= lo < 1.0 < hi <= 1.5
     lo2, hi2 = bench_sb3.ratio_ci([5.0, 20.0, 35.0], b)
     assert lo2 < lo and hi2 > hi
+
+
+def _row(world: str, method: str, seed: int, steps: int, reached: bool = True) -> dict[str, Any]:
+    return {"world": world, "method": method, "seed": seed, "primitive_steps": steps,
+            "reached": reached}
+
+
+def test_goal_verdicts_on_hand_made_runs() -> None:
+    cfg = bench_sb3.Config(methods=["dqn", "smdp_dqn"])
+    rows = [
+        # four_room: options at half DQN's steps, CI upper end 500 < 1000: holds (<= 0.75x)
+        _row("four_room", "dqn", 0, 1000), _row("four_room", "dqn", 1, 1000),
+        _row("four_room", "smdp_dqn", 0, 500), _row("four_room", "smdp_dqn", 1, 500),
+        # nine_room: 0.45x but one option run missed the budget: ratio holds, every seed does not
+        _row("nine_room", "dqn", 0, 2000), _row("nine_room", "dqn", 1, 2000),
+        _row("nine_room", "smdp_dqn", 0, 800), _row("nine_room", "smdp_dqn", 1, 1000, False),
+        # minigrid: 0.8x: above 0.75
+        _row("minigrid", "dqn", 0, 1000), _row("minigrid", "smdp_dqn", 0, 800),
+    ]
+    s = bench_sb3.summarize(rows, {}, cfg)
+    (fr,) = s["four_room"]["goals"]
+    assert (fr["ratio"], fr["target"], fr["holds"], fr["every_seed_reached"]) == (
+        0.5, 0.75, True, None)
+    (nr,) = s["nine_room"]["goals"]
+    assert (nr["ratio"], nr["target"], nr["holds"], nr["every_seed_reached"]) == (
+        0.45, 0.5, True, False)
+    (mg,) = s["minigrid"]["goals"]
+    assert (mg["ratio"], mg["holds"]) == (0.8, False)
+    text = bench_sb3.markdown(s, cfg)
+    assert "four_room, smdp_dqn vs dqn: 0.50x [0.50, 0.50] (goal <= 0.75x" in text
+    assert "every seed reached: 1/2 (does not hold; plain 2/2)" in text
