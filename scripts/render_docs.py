@@ -841,10 +841,11 @@ def sb3_table(res: dict[str, Any]) -> str:
 def sb3_pairs(res: dict[str, Any]) -> str:
     """bench_sb3.py, the README's view: each option method over its plain twin, per world."""
     names = {"smdp_dqn": "SMDPDQN / DQN", "smdp_ppo": "SMDPPPO / PPO"}
-    names["maskable_ppo"] = "MaskablePPO / PPO"
     rows = []
     for world, ws in res["summary"].items():
         for p in ws["pairs"]:
+            if p["options"] not in names:  # MaskablePPO, for comparison: on the docs' page
+                continue
             a, b = ws["methods"][p["options"]], ws["methods"][p["plain"]]
             ci = p.get("ratio_ci")
             cell = f"**{p['ratio']:.2f}**" + (f" [{ci[0]:.2f}, {ci[1]:.2f}]" if ci else "")

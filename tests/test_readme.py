@@ -40,7 +40,8 @@ def test_readme_is_a_front_door() -> None:
                    "## Use the options with SB3", "## Development"):
         assert needed in headings, needed
     assert len(readme_blocks("python")[0].strip().splitlines()) <= 15  # the quickstart
-    assert text.count("<!-- results:") == 1  # one results table, rendered from its files
+    # two results tables, rendered from their files: Table 1 and the SB3 pairs (issue 23)
+    assert text.count("<!-- results:") == 2
     assert "benchmarks/results/four_room/fig3_subgoal_density.png" in text  # a committed figure
 
 
