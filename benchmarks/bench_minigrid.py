@@ -186,7 +186,13 @@ def _task(task: tuple[int, tuple[int, int], str, str | None, int]) -> dict[str, 
     model = OptionQLearning(wrapped, seed=seed, **TASK)
     t = time.perf_counter()
     model.learn(2**62, max_episodes=EPISODES, log_interval=0)
-    lengths = list(model.episode_lengths)
+    return _task_record(dev, goal, method, model, list(model.episode_lengths), t, "python")
+
+
+def _task_record(
+    dev: int, goal: Any, method: str, model: Any, lengths: list[int], t0: float, engine: str
+) -> dict[str, Any]:
+    """One task's row of results.json (either engine's learner after ``learn``)."""
     return {
         "dev_seed": dev,
         "goal": list(goal),
@@ -194,8 +200,8 @@ def _task(task: tuple[int, tuple[int, int], str, str | None, int]) -> dict[str, 
         "steps": int(model.num_primitive_steps),
         "decisions": int(model.num_timesteps),
         "capped_episodes": sum(1 for x in lengths if x >= STEP_CAP),
-        "seconds": time.perf_counter() - t,
-        "engine": "python",
+        "seconds": time.perf_counter() - t0,
+        "engine": engine,
     }
 
 
@@ -233,17 +239,7 @@ def _task_compiled(task: tuple[int, tuple[int, int], str, str | None, int]) -> d
         world, options, seed=seed, max_option_steps=STEP_CAP, step_cap=step_cap, **TASK
     )
     model.learn(EPISODES)
-    lengths = model.episode_lengths.tolist()
-    return {
-        "dev_seed": dev,
-        "goal": list(goal),
-        "method": method,
-        "steps": int(model.num_primitive_steps),
-        "decisions": int(model.num_timesteps),
-        "capped_episodes": sum(1 for x in lengths if x >= STEP_CAP),
-        "seconds": time.perf_counter() - t,
-        "engine": "compiled",
-    }
+    return _task_record(dev, goal, method, model, model.episode_lengths.tolist(), t, "compiled")
 
 
 def _ci(values: list[float]) -> list[float]:

@@ -364,17 +364,10 @@ def run_one(job: tuple[str, str, int, Config, str | None, str | None, str]) -> d
         "seconds": round(time.perf_counter() - t0, 1),
     }
     if base == "smdp_dqn":
+        from smile_sb3.train import LEARNER_FLAGS
+
         record["flags"] = {
-            k: getattr(model, k)
-            for k in (
-                "interrupt",
-                "intra_option",
-                "interrupt_margin",
-                "interrupt_start",
-                "intra_option_values",
-                "exploration_option_prob",
-            )
-            if hasattr(model, k)
+            k: getattr(model, k) for k in LEARNER_FLAGS["smdp-dqn"] if hasattr(model, k)
         }
     Path(out_file).parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(out_file).with_suffix(".tmp")
