@@ -69,11 +69,12 @@ EXPERIMENT_FLOORS: list[tuple[str, ...]] = [
     ("runner",),
     ("analysis",),
     ("settings",),
+    ("worlds",),
 ]
 """The rooms of ``smile_sb3.experiments`` (issue 24), top-down: the experiments (and the
 deprecated forwarders ``_common`` / ``_engine``), the report and statistics, the protocol, the
-runner, the exact analysis, and the settings at the bottom; the package ``__init__`` imports
-nothing."""
+runner, the exact analysis, the settings, and at the bottom the worlds beside Four-Room
+(issue 20: MiniGrid maps); the package ``__init__`` imports nothing."""
 FORWARDS = {
     ("smile_sb3.smdp_dqn.skill_learner", "smile_sb3.skills.dqn"),
     ("smile_sb3.smdp_dqn", "smile_sb3.skills.dqn"),

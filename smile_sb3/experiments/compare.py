@@ -22,6 +22,14 @@ skill acquisition and the same task learners, every rule of :mod:`smile_sb3.disc
    each rule's options (``hallways`` excluded) on tasks 1-5 in turn, Q-learning's total over the
    rule's total (development included) at the end.
 
+*MiniGrid rows.* ``--maps`` also takes MiniGrid worlds, ``minigrid:<env id>`` or
+``minigrid:<env id>@<layout seed>`` (:mod:`~smile_sb3.experiments.worlds`; e.g.
+``--maps 13x13,minigrid:MiniGrid-FourRooms-v0``): the same protocol and learners on the fixed
+layout, goals drawn from the free cells (a goal is a cell, reached facing any way), the tasks
+capped by MiniGrid's ``max_steps`` (``step_cap``, 1000). There a rule that cannot read the
+world (the Four-Room oracle ``hallways``) is skipped, and said so (``results.json``'s
+``skipped_rules``, the table), and no diffusion time is computed (``diffusion_skipped``).
+
 Outputs in ``--out``: ``results.json`` (deterministic: identical for every ``--jobs``),
 ``table.md``, ``subgoals.png``, ``timing.json``, ``options/<map>_<rule>_dev<d>.zip``.
 """
@@ -76,8 +84,10 @@ from smile_sb3.experiments.settings import (
     with_defaults,
 )
 from smile_sb3.experiments.stats import summarise
+from smile_sb3.experiments.worlds import DIFFUSION_SKIPPED, minigrid_map, skipped_rules
 from smile_sb3.options import atomic_write_bytes
 from smile_sb3.tabular import DEFAULT_MECHANISMS, PAPER_LITERAL
+from smile_sb3.wrappers.minigrid import plot_minigrid_states
 
 __all__ = ["LEARNER_PRESETS", "CompareConfig", "add_cli", "format_tables", "run"]
 
@@ -143,7 +153,10 @@ class CompareConfig(
                 f"{self.learners!r}"
             )
         if not self.map_list():
-            raise ValueError(f"maps must name at least one Four-Room map, got {self.maps!r}")
+            raise ValueError(
+                f"maps must name at least one Four-Room map or MiniGrid world "
+                f"(minigrid:<env id>), got {self.maps!r}"
+            )
         check_ints(self, ("goals", "seeds", "episodes", "skills", "playworld_task_episodes"), 1)
         for name in ("four_room_kwargs", "playworld_kwargs"):
             if not isinstance(getattr(self, name), dict):
@@ -151,7 +164,19 @@ class CompareConfig(
         check_jobs(self.jobs)
         check_engine(self.engine)
         for m in self.map_list():
-            self.four_room(m, self.learner_list()[0]).validate()  # a bad map or field
+            rules = self.rules_of(m)
+            if not rules:
+                raise ValueError(
+                    f"no rule of rules {self.rules!r} can run on the map {m!r}: "
+                    f"{skipped_rules(m, self.rule_list())}"
+                )
+            self.four_room(m, self.learner_list()[0], rules[0]).validate()  # a bad map or field
+
+    def rules_of(self, map_name: str) -> tuple[str, ...]:
+        """The rules run on ``map_name``: ``rules`` without those that cannot read it
+        (:func:`~smile_sb3.experiments.worlds.skipped_rules`; on a Four-Room map, all)."""
+        skipped = skipped_rules(map_name, self.rule_list())
+        return tuple(r for r in self.rule_list() if r not in skipped)
 
     def four_room(self, map_name: str, learner: str, rule: str = "smile") -> fr.FourRoomConfig:
         """The Table 1 configuration of one map, learner preset and subgoal rule."""
@@ -187,8 +212,21 @@ def format_tables(results: dict[str, Any]) -> str:
         "[95% bootstrap CI across seeds]. Ratio: rule / Q-learning (per seed, then mean). "
         "'wins': share of (seed, goal) tasks where the rule's cost is below Q-learning's.",
     ]
+    if any(minigrid_map(m) is not None for m in results["four_room"]):
+        lines[0] += (
+            " MiniGrid worlds (minigrid:<env id>[@<layout seed>]): the fixed layout, goals drawn "
+            "from its free cells (a goal is a cell, reached facing any way), episodes capped by "
+            f"MiniGrid's max_steps ({cfg.get('four_room_kwargs', {}).get('step_cap', 1000)})."
+        )
     header = ["Subgoals", "Mean", "Max", "ratio mean", "ratio max", "wins", "diffusion time"]
+    skipped = results.get("skipped_rules", {})
     for map_name, per_learner in results["four_room"].items():
+        notes = [
+            f"{_RULE_LABELS.get(r, r)}: skipped ({why})."
+            for r, why in skipped.get(map_name, {}).items()
+        ]
+        if map_name in results.get("diffusion_skipped", {}):
+            notes.append(f"Diffusion time: {results['diffusion_skipped'][map_name]}.")
         for learner, res in per_learner.items():
             rows = []
             for m, r in res["summary"].items():
@@ -203,6 +241,8 @@ def format_tables(results: dict[str, Any]) -> str:
                 dts = f"{float(np.mean(dt)):.4g}" if dt else ""
                 rows.append([label, *ci_cells(r, ("mean", "max"), ".4g"), *ratio, dts])
             lines += ["", f"### {map_name}, {learner} learner", "", *table(header, rows)]
+            if notes:
+                lines += ["", *notes]
     pw = results.get("playworld")
     if pw:
         lines += [
@@ -225,16 +265,31 @@ def plot_subgoals(results: dict[str, Any], path: Path) -> None:
     """One panel per map and rule: how often each cell was a subgoal over the seeds."""
     plt = pyplot()
     maps = list(results["subgoals"])
-    rules = list(next(iter(results["subgoals"].values())))
+    rules = split_list(results["config"]["rules"])
     fig, axes = plt.subplots(
         len(maps), len(rules), figsize=(2.3 * len(rules), 2.5 * len(maps)), squeeze=False
     )
     for i, m in enumerate(maps):
-        env = FourRoomEnv(m)
+        world = minigrid_map(m)
         for j, rule in enumerate(rules):
+            ax = axes[i, j]
+            if rule not in results["subgoals"][m]:
+                ax.set_axis_off()
+                ax.set_title(f"{m.removeprefix('minigrid:')}: {rule} (skipped)", fontsize=7)
+                continue
             cells = [s for sg in results["subgoals"][m][rule] for s in sg]
+            if world is not None:  # the subgoal states on MiniGrid's own rendering
+                env = world.make(goal=False)
+                env.reset(seed=0)
+                states, counts = np.unique(np.asarray(cells, dtype=np.int64), return_counts=True)
+                plot_minigrid_states(
+                    env, states.tolist(), [f"x{c}" for c in counts], ax=ax, tile_size=16
+                )
+                ax.set_title(f"{m.removeprefix('minigrid:')}: {rule}", fontsize=7)
+                continue
+            env = FourRoomEnv(m)
             counts = np.bincount(np.asarray(cells, dtype=np.int64), minlength=env.n_states)
-            grid_panel(axes[i, j], env, counts, f"{m}: {rule}")
+            grid_panel(ax, env, counts, f"{m}: {rule}")
     fig.suptitle("Subgoals chosen by each rule (counts over development seeds; S: start)")
     save_figure(fig, path, dpi=100)
 
@@ -250,16 +305,19 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
     jobs = backend.jobs
     rules, maps, learners = cfg.rule_list(), cfg.map_list(), cfg.learner_list()
     # 1. development: one option set per (map, rule, seed); the learner does not matter here
+    rules_of = {m: cfg.rules_of(m) for m in maps}  # a rule that cannot read a map is skipped
     dev_tasks = [
         ("smile", cfg.four_room(m, learners[0], r), d, False)
         for m in maps
-        for r in rules
+        for r in rules_of[m]
         for d in range(cfg.seeds)
     ]
     devs = backend.map(develop, dev_tasks, desc="development", chunksize=1)
     sets: dict[tuple[str, str, int], str] = {}
-    subgoals: dict[str, dict[str, list[list[int]]]] = {m: {r: [] for r in rules} for m in maps}
-    dev_steps: dict[str, dict[str, list[int]]] = {m: {r: [] for r in rules} for m in maps}
+    subgoals: dict[str, dict[str, list[list[int]]]] = {
+        m: {r: [] for r in rules_of[m]} for m in maps
+    }
+    dev_steps: dict[str, dict[str, list[int]]] = {m: {r: [] for r in rules_of[m]} for m in maps}
     for (_, fc, d, _), res in zip(dev_tasks, devs):
         sets[(fc.map, fc.subgoal_rule, d)] = res["options"]
         subgoals[fc.map][fc.subgoal_rule].append(res["subgoals"])
@@ -272,12 +330,11 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
     # 2. tasks
     first = {m: cfg.four_room(m, learners[0]) for m in maps}  # the learner does not matter
     goals, engines = goals_and_engines(cfg.engine, first, sets, "compare")
-    methods = (Q, *rules)
     tasks = []
     for m in maps:
         for learner in learners:
             fc = cfg.four_room(m, learner)
-            for meth in methods:
+            for meth in (Q, *rules_of[m]):
                 key = None if meth == Q else (m, meth)
                 mi = METHODS.index("q_learning" if meth == Q else "smile")  # Table 1's seeds
                 tasks += [
@@ -295,7 +352,7 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
         four[m] = {}
         for learner in learners:
             totals = {}
-            for meth in methods:
+            for meth in (Q, *rules_of[m]):
                 arr = np.array([[next(it) for _ in range(cfg.goals)] for _ in range(cfg.seeds)])
                 totals[meth] = arr.astype(np.float64)
             four[m][learner] = {
@@ -304,8 +361,11 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
             }
     # 3. diffusion times
     diffusion: dict[str, dict[str, list[float]]] = {}
+    diffusion_skipped = {m: DIFFUSION_SKIPPED for m in maps if minigrid_map(m) is not None}
     if cfg.diffusion:
         for m in maps:
+            if m in diffusion_skipped:
+                continue
             hx = [sets[(m, r, d)] for r in rules for d in range(cfg.seeds)]
             fc = cfg.four_room(m, learners[0])
             dts = [dt["primitive"] for dt in diffusion_of(fc, [None, *hx], backend)]
@@ -359,6 +419,11 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
             "tasks": engines,
         },
     }
+    skipped = {m: skipped_rules(m, rules) for m in maps if skipped_rules(m, rules)}
+    if skipped:  # only where a map skipped a rule: the results of Four-Room maps keep their bytes
+        results["skipped_rules"] = skipped
+    if cfg.diffusion and diffusion_skipped:
+        results["diffusion_skipped"] = diffusion_skipped
     if cfg.figures:
         plot_subgoals(results, out / "subgoals.png")
     write_text(out / "table.md", format_tables(results))

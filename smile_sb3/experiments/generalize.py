@@ -17,6 +17,14 @@ number of tasks (development steps / steps saved per task; ``"never"`` when noth
 Per family and set: the mean over maps of each rule's ratios with a 95% bootstrap CI over maps
 (:func:`aggregate`), and on the evaluation maps the issue's goals (:func:`verdicts`).
 
+*MiniGrid rows* (``--minigrid MiniGrid-FourRooms-v0,...``; an id, optionally ``@<layout seed>``,
+default 0): the same protocol on each MiniGrid world (compare's ``minigrid:<env id>`` maps,
+:mod:`~smile_sb3.experiments.worlds`), reported as their own rows (``results.json``'s
+``minigrid``; a section of the table) with the same per-rule ratios and development bill. A
+MiniGrid world is one fixed world, not a family of map seeds: the selection / evaluation split
+does not apply (its rows say set ``fixed``), nothing is chosen on it, it enters no family's
+mean and no verdict.
+
 Outputs in ``--out``: ``results.json``, ``table.md``, ``timing.json`` and ``compare/`` (compare's
 own outputs on all the maps: its ``results.json`` with every task's cost, ``table.md``, the
 option files).
@@ -53,6 +61,7 @@ from smile_sb3.experiments.settings import (
     with_defaults,
 )
 from smile_sb3.experiments.stats import ci
+from smile_sb3.experiments.worlds import MINIGRID_PREFIX, minigrid_map, skipped_rules
 
 __all__ = [
     "LEARNER",
@@ -63,6 +72,7 @@ __all__ = [
     "break_even",
     "format_tables",
     "map_record",
+    "minigrid_maps",
     "parse_seeds",
     "run",
     "verdicts",
@@ -73,6 +83,8 @@ LEARNER = "recommended"
 defaults."""
 SETS = ("selection", "evaluation")
 """The two sets of map seeds, in the report's order."""
+FIXED = "fixed"
+"""The set of a MiniGrid world's row: one fixed world, outside the selection / evaluation split."""
 KEY_BOOT_MAPS = 12
 """The bootstrap key of the intervals over maps."""
 
@@ -118,7 +130,8 @@ class GeneralizeConfig(RulesSettings, BudgetSettings, GoalSettings, SetSettings,
     """Configuration of the generated-maps experiment (``smile-sb3 reproduce generalize``)."""
 
     FIELD_ORDER: ClassVar[tuple[str, ...]] = (
-        *("families", "maps_per_family", "selection_seeds", "evaluation_seeds", "rules"),
+        *("families", "maps_per_family", "selection_seeds", "evaluation_seeds", "minigrid"),
+        "rules",
         *("goals", "seeds", "seed", "jobs", "out", "episodes", "skills"),
         *("babbling_episodes", "acquisition_episodes", "engine", "progress"),
     )
@@ -134,6 +147,10 @@ class GeneralizeConfig(RulesSettings, BudgetSettings, GoalSettings, SetSettings,
     evaluation_seeds: str = "100-109"
     """map seeds of the evaluation set (the maps the goals are judged on; no seed of the
     selection set): comma-separated seeds and ranges a-b"""
+    minigrid: str = ""
+    """comma-separated MiniGrid env ids (each optionally @<layout seed>, default 0) evaluated
+    beside the families as their own rows: fixed worlds, outside the selection / evaluation
+    split (needs the minigrid extra)"""
 
     def family_list(self) -> tuple[str, ...]:
         return split_list(self.families)
@@ -148,6 +165,10 @@ class GeneralizeConfig(RulesSettings, BudgetSettings, GoalSettings, SetSettings,
                 : self.maps_per_family
             ],
         }
+
+    def minigrid_list(self) -> tuple[str, ...]:
+        """The MiniGrid worlds as compare's map names (``minigrid:<env id>[@<seed>]``)."""
+        return minigrid_maps(self.minigrid)
 
     def map_sets(self) -> dict[str, str]:
         """``{"family:seed": set}`` of every map, per family, selection maps first."""
@@ -182,6 +203,11 @@ class GeneralizeConfig(RulesSettings, BudgetSettings, GoalSettings, SetSettings,
                     f"{name} lists {len(seeds)} map seeds, fewer than maps_per_family "
                     f"({self.maps_per_family}): got {getattr(self, name)!r}"
                 )
+        worlds = self.minigrid_list()
+        if len(set(worlds)) < len(worlds):
+            raise ValueError(f"minigrid lists a world twice: {self.minigrid!r}")
+        for m in worlds:
+            minigrid_map(m)  # ValueError on a bad id, ImportError without the extra
         self.compare().validate()
 
     def compare(self) -> compare.CompareConfig:
@@ -191,7 +217,7 @@ class GeneralizeConfig(RulesSettings, BudgetSettings, GoalSettings, SetSettings,
         kw = {k: getattr(self, k) for k in (*same, "babbling_episodes", "acquisition_episodes")}
         return compare.CompareConfig(
             **kw,
-            maps=",".join(self.map_sets()),
+            maps=",".join((*self.map_sets(), *self.minigrid_list())),
             learners=LEARNER,
             playworld=False,
             diffusion=False,
@@ -201,10 +227,29 @@ class GeneralizeConfig(RulesSettings, BudgetSettings, GoalSettings, SetSettings,
         )
 
     def results_config(self) -> dict[str, Any]:
-        d = results_config(self, ("jobs", "out", "progress"))
+        # without MiniGrid worlds the config of before (the results keep their bytes)
+        d = results_config(
+            self, ("jobs", "out", "progress", *(() if self.minigrid else ("minigrid",)))
+        )
         d["learner_preset"] = {LEARNER: compare.LEARNER_PRESETS[LEARNER]}
         d["maps"] = self.map_sets()
+        if self.minigrid:
+            d["minigrid_maps"] = {m: FIXED for m in self.minigrid_list()}
         return d
+
+
+def minigrid_maps(text: str) -> tuple[str, ...]:
+    """compare's map names of ``--minigrid``'s comma-separated ids (``minigrid:`` prefixed
+    unless written so already); not checked here (:func:`~smile_sb3.experiments.worlds.minigrid_map`
+    does).
+
+    Example:
+        >>> minigrid_maps("MiniGrid-FourRooms-v0, minigrid:MiniGrid-Empty-5x5-v0@2")
+        ('minigrid:MiniGrid-FourRooms-v0', 'minigrid:MiniGrid-Empty-5x5-v0@2')
+    """
+    return tuple(
+        m if m.startswith(MINIGRID_PREFIX) else MINIGRID_PREFIX + m for m in split_list(text)
+    )
 
 
 # --- the development bill and the aggregation ----------------------------------------------------
@@ -230,12 +275,18 @@ def map_record(
     """One map's record: compare's per-rule summary and the development bill.
 
     Args:
-        map_name: ``"family:seed"``.
-        set_name: ``"selection"`` or ``"evaluation"``.
+        map_name: ``"family:seed"``, or a MiniGrid world ``"minigrid:<env id>[@<seed>]"``
+            (family ``"minigrid"``, seed its layout seed, free cells its goal cells).
+        set_name: ``"selection"`` or ``"evaluation"`` (a MiniGrid world: :data:`FIXED`).
         summary: compare's ``summary`` of the map (:func:`smile_sb3.experiments.stats.summarise`).
         development_steps: per rule, the primitive steps of each development seed's option set.
     """
-    family, seed = map_name.split(":")
+    world = minigrid_map(map_name)
+    if world is not None:
+        family, seed, free = "minigrid", str(world.layout), world.free_cell_count()
+    else:
+        family, seed = map_name.split(":")
+        free = int(FourRoomEnv(map_name).n_states)
     q = summary[Q]
     rules: dict[str, Any] = {}
     for rule, r in summary.items():
@@ -256,7 +307,7 @@ def map_record(
         "family": family,
         "seed": int(seed),
         "set": set_name,
-        "free_cells": int(FourRoomEnv(map_name).n_states),
+        "free_cells": free,
         Q: {k: q[k] for k in ("mean", "mean_ci", "max", "max_ci")},
         "rules": rules,
     }
@@ -406,7 +457,51 @@ def format_tables(results: Mapping[str, Any]) -> str:
         for family, v in results["verdicts"].items()
     ]
     lines += table(["family", "mean", "max", "vs betweenness", "vs random"], rows)
+    if results.get("minigrid"):
+        lines += _minigrid_tables(results, rules)
     return "\n".join(lines) + "\n"
+
+
+def _minigrid_tables(results: Mapping[str, Any], rules: Sequence[str]) -> list[str]:
+    """The MiniGrid worlds' rows: ratios and the development bill (no family, no verdict)."""
+    lines = [
+        "",
+        "### MiniGrid worlds (ratio mean (max) [95% bootstrap CI across seeds]; fixed worlds: "
+        "the selection / evaluation split does not apply, nothing was chosen on them, and they "
+        "enter no family's mean and no verdict)",
+        "",
+    ]
+    recs = results["minigrid"]
+    skipped = results.get("skipped_rules", {})
+    rows = []
+    for rec in recs:
+        cells = []
+        for rule in rules:
+            r = rec["rules"].get(rule)
+            if r is None:
+                cells.append(f"skipped: {skipped.get(rec['map'], {}).get(rule, 'not run')}")
+                continue
+            cells.append(
+                f"{ci_cell(r['ratio_mean'], r['ratio_mean_ci'], '.2f')} "
+                f"({ci_cell(r['ratio_max'], r['ratio_max_ci'], '.2f')}), wins "
+                f"{100 * r['win_rate']:.0f}%"
+            )
+        rows.append([rec["map"].removeprefix(MINIGRID_PREFIX), str(rec["free_cells"]), *cells])
+    lines += table(["world", "goal cells", *rules], rows)
+    lines += ["", "Their development bill (as above: development / saved / break-even):", ""]
+    rows = []
+    for rec in recs:
+        cells = [
+            "skipped"
+            if rule not in rec["rules"]
+            else f"{rec['rules'][rule]['development_steps']:.0f} / "
+            f"{rec['rules'][rule]['steps_saved_per_task']:.0f} / "
+            f"{_break_even_cell(rec['rules'][rule]['break_even_tasks'])}"
+            for rule in rules
+        ]
+        rows.append([rec["map"].removeprefix(MINIGRID_PREFIX), f"{rec[Q]['mean']:.0f}", *cells])
+    lines += table(["world", "Q-learning steps per task", *rules], rows)
+    return lines
 
 
 # --- the experiment -------------------------------------------------------------------------------
@@ -439,6 +534,19 @@ def run(cfg: GeneralizeConfig) -> dict[str, Any]:
         "verdicts": verdicts(families),
         "engines": res["engines"],
     }
+    if cfg.minigrid:  # their own rows: no family, no set, no verdict
+        results["minigrid"] = [
+            map_record(
+                m,
+                FIXED,
+                res["four_room"][m][LEARNER]["summary"],
+                res["development_primitive_steps"][m],
+            )
+            for m in cfg.minigrid_list()
+        ]
+        skipped = {m: skipped_rules(m, cfg.rule_list()) for m in cfg.minigrid_list()}
+        if any(skipped.values()):
+            results["skipped_rules"] = {m: v for m, v in skipped.items() if v}
     write_text(out / "table.md", format_tables(results))
     write_json(out / "results.json", results)
     timing = {"jobs": res["timing"]["jobs"], "wall_s": time.perf_counter() - t0}

@@ -13,6 +13,11 @@ Read top-down:
    dev, goal index, method index)``; the results come back in task order.
 3. *Analysis* (:func:`diffusion_of`): the exact diffusion time of option sets.
 
+The world is the Four-Room map ``cfg.map`` (a generated map ``family:seed`` included), or a
+MiniGrid world written ``minigrid:<env id>[@<layout seed>]``
+(:mod:`~smile_sb3.experiments.worlds`): its goals are cells ``(x, y)``, its tasks MiniGrid's
+own (the step cap MiniGrid's ``max_steps``), with no diffusion times.
+
 Everything here takes :class:`~smile_sb3.experiments.settings.ProtocolSettings` (any
 experiment's config that composes them), never an experiment's config class.
 """
@@ -42,6 +47,7 @@ from smile_sb3.experiments.settings import (
     check_jobs,
     learner_arguments,
 )
+from smile_sb3.experiments.worlds import DIFFUSION_SKIPPED, minigrid_map
 from smile_sb3.options import OptionSet
 from smile_sb3.smile import SMILe
 from smile_sb3.tabular import OptionQLearning
@@ -163,7 +169,15 @@ class _UniformStart(gym.Wrapper[Any, Any, Any, Any]):
         return self.env.reset(seed=seed, options={**(options or {}), "start": start})
 
 
-def dev_env(cfg: ProtocolSettings, uniform_start: bool = False) -> TimeLimit[Any, Any]:
+def dev_env(cfg: ProtocolSettings, uniform_start: bool = False) -> gym.Env[Any, Any]:
+    world = minigrid_map(cfg.map)
+    if world is not None:
+        if uniform_start:
+            raise ValueError(
+                f"acquisition_start='uniform' is for Four-Room maps, not the MiniGrid world "
+                f"{cfg.map!r}"
+            )
+        return world.dev_env(cfg)  # type: ignore[no-any-return]
     base = FourRoomEnv(cfg.map, cfg.failure_prob)
     env: gym.Env[Any, Any] = _UniformStart(base) if uniform_start else base
     return TimeLimit(env, cfg.dev_episode_steps)
@@ -220,11 +234,18 @@ def free_goals(cfg: ProtocolSettings, env: FourRoomEnv) -> np.ndarray:
 def draw_goals(cfg: ProtocolSettings) -> np.ndarray:
     """The task goals: ``cfg.goals`` states drawn uniformly (with replacement) from the goal set.
 
+    On a MiniGrid world the goals are cells ``(x, y)`` drawn the same way from its
+    ``free_cells()`` (``goal_set="nonstart"``: the start cell is never one).
+
     Returns:
-        int array of shape ``(cfg.goals,)``.
+        int array of shape ``(cfg.goals,)`` (MiniGrid: ``(cfg.goals, 2)``, ``(x, y)`` rows).
     """
-    env = FourRoomEnv(cfg.map, cfg.failure_prob)
     rng = np.random.default_rng(task_seed(cfg.seed, KEY_GOALS))
+    world = minigrid_map(cfg.map)
+    if world is not None:
+        cells = np.asarray(world.goal_cells(), dtype=np.int64)
+        return cells[rng.choice(len(cells), size=cfg.goals, replace=True)]
+    env = FourRoomEnv(cfg.map, cfg.failure_prob)
     return rng.choice(free_goals(cfg, env), size=cfg.goals, replace=True).astype(np.int64)
 
 
@@ -359,7 +380,16 @@ def develop_random(cfg: ProtocolSettings, dev: int) -> dict[str, Any]:
 
     Returns:
         the same keys as :func:`develop_smile`.
+
+    Raises:
+        ValueError: ``cfg.map`` is a MiniGrid world (its subgoals would be states, not goal
+            cells; compare's ``random`` subgoal rule is the random baseline there).
     """
+    if minigrid_map(cfg.map) is not None:
+        raise ValueError(
+            f"the Random baseline of Table 1 (develop_random) runs on Four-Room maps, not the "
+            f"MiniGrid world {cfg.map!r}: use the subgoal rule 'random' (reproduce compare)"
+        )
     env = FourRoomEnv(cfg.map, cfg.failure_prob)
     rng = np.random.default_rng(task_seed(cfg.seed, KEY_RANDOM_SUBGOALS, dev))
     subgoals = rng.choice(free_goals(cfg, env), size=cfg.skills, replace=False)
@@ -387,7 +417,7 @@ def develop(task: tuple[str, ProtocolSettings, int, bool]) -> dict[str, Any]:
 
 # --- goal tasks ----------------------------------------------------------------------------------
 def learn_goal(
-    cfg: ProtocolSettings, options: OptionSet | None, goal: int, seed: int
+    cfg: ProtocolSettings, options: OptionSet | None, goal: Any, seed: int
 ) -> dict[str, Any]:
     """One task: Q-learning from scratch for ``cfg.episodes`` episodes towards ``goal``.
 
@@ -395,8 +425,13 @@ def learn_goal(
         ``{"steps": total primitive steps, "lengths": primitive steps per episode,
         "truncated": episodes cut by the step cap, "decisions": total decisions}``.
     """
-    base = FourRoomEnv(cfg.map, cfg.failure_prob, goal=int(goal))
-    inner: Any = TimeLimit(base, cfg.step_cap) if cfg.step_cap > 0 else base
+    world = minigrid_map(cfg.map)
+    inner: Any
+    if world is not None:  # MiniGrid's own max_steps is the step cap
+        inner = world.task_env(cfg, goal)
+    else:
+        base = FourRoomEnv(cfg.map, cfg.failure_prob, goal=int(goal))
+        inner = TimeLimit(base, cfg.step_cap) if cfg.step_cap > 0 else base
     env = OptionsWrapper(inner, options, gamma=cfg.gamma, max_option_steps=cfg.option_cap)
     model = OptionQLearning(env, **learner_arguments(cfg, seed))
     model.learn(2**62, max_episodes=cfg.episodes, log_interval=0)
@@ -413,15 +448,21 @@ def _record(cfg: ProtocolSettings, model: Any, lengths: list[int]) -> dict[str, 
     }
 
 
-def goal_world(cfg: ProtocolSettings, goal: int | None) -> Any:
-    """The :class:`~smile_sb3.engine.TabularWorld` of the task with ``goal`` (``None``: none)."""
+def goal_world(cfg: ProtocolSettings, goal: Any) -> Any:
+    """The :class:`~smile_sb3.engine.TabularWorld` of the task with ``goal`` (``None``: none;
+    on a MiniGrid world a cell ``(x, y)``)."""
     from smile_sb3.engine import TabularWorld
+
+    world = minigrid_map(cfg.map)
+    if world is not None:
+        base = world.base_world(cfg)
+        return base if goal is None else world.goal_world(cfg, base, goal)
 
     return TabularWorld.from_env(FourRoomEnv(cfg.map, cfg.failure_prob, goal=goal))
 
 
 def compiled_task(
-    cache: dict[str, Any], cfg: ProtocolSettings, key: Any, options: OptionSet | None, goal: int
+    cache: dict[str, Any], cfg: ProtocolSettings, key: Any, options: OptionSet | None, goal: Any
 ) -> tuple[Any, Any]:
     """The world of the task with ``goal`` and the option arrays of ``options`` on the compiled
     engine, cached in a worker's ``cache``: one base world per map (its dynamics), the arrays
@@ -449,6 +490,11 @@ def compiled_task(
     arrays = cached(
         "arrays", key, lambda: OptionArrays(options, base.n_observations, base.n_actions)
     )
+    mg = minigrid_map(cfg.map)
+    if mg is not None:  # the base (tabulated once) with the goal cell's task
+        cell = (int(goal[0]), int(goal[1]))
+        world = cached("worlds", (cfg.map, cell), lambda: mg.goal_world(cfg, base, cell))
+        return world, arrays
     world = cached(
         "worlds",
         (cfg.map, goal),
@@ -512,7 +558,8 @@ def _goal_batch(batch: list[GoalTask]) -> list[Any]:
     out = []
     for cfg, key, gi, dev, mi in batch:
         seed = task_seed(cfg.seed, KEY_TASK, dev, gi, mi)
-        goal = int(_WORKER["goals"][cfg.map][gi])
+        raw = _WORKER["goals"][cfg.map][gi]
+        goal = int(raw) if np.ndim(raw) == 0 else (int(raw[0]), int(raw[1]))  # MiniGrid: a cell
         options = None if key is None else _WORKER["sets"][key]
         if _WORKER["engines"][cfg.map] == "compiled":
             world, arrays = compiled_task(_WORKER, cfg, (cfg.map, key), options, goal)
@@ -540,7 +587,7 @@ def run_goal_tasks(
         tasks: ``(settings, set key, goal index, dev, method index)``; a key ``None`` is
             primitives only.
         sets: the option files' bytes (hex) of every key the tasks name.
-        goals: the goal states of each map.
+        goals: the goal states of each map (a MiniGrid world's: cells ``[x, y]``).
         engines: ``"compiled"`` or ``"python"`` per map (:func:`task_engine`).
         keep: ``"all"`` (``learn_goal``'s dict), ``"steps"`` or ``"parts"``.
         desc: progress bar label.
@@ -569,7 +616,13 @@ def diffusion_of(
     """The exact diffusion times (:func:`~smile_sb3.experiments.analysis.diffusion_times`) of
     each option set (bytes as hex; ``None``: primitives only) on ``cfg``'s Four-Room, in order;
     one option set per task on ``backend`` (its workers) where given, else in this process (the
-    same computation either way)."""
+    same computation either way).
+
+    Raises:
+        ValueError: ``cfg.map`` is a MiniGrid world (no exact analysis there).
+    """
+    if minigrid_map(cfg.map) is not None:
+        raise ValueError(f"diffusion times of {cfg.map!r}: {DIFFUSION_SKIPPED}")
     tasks = [(cfg, h) for h in option_sets]
     if backend is None:
         return [_diffusion_task(t) for t in tasks]

@@ -28,6 +28,7 @@ import numpy as np
 
 from smile_sb3.discovery import SUBGOAL_RULES
 from smile_sb3.envs import FourRoomEnv
+from smile_sb3.experiments.worlds import UNSUPPORTED_RULES, minigrid_map
 from smile_sb3.tabular import DEFAULT_MECHANISMS, PAPER_LITERAL, TIE_BREAKS
 
 __all__ = [
@@ -384,9 +385,11 @@ class ProtocolSettings(
     goal_set: str = "nonstart"
     """goal distribution: 'nonstart' (uniform over free cells other than the start) or 'all'"""
     map: str = "13x13"
-    """Four-Room map: '13x13' (Sutton, Precup & Singh 1999), '10x10' or an ASCII map"""
+    """Four-Room map: '13x13' (Sutton, Precup & Singh 1999), '10x10', a generated map
+    'family:seed' or an ASCII map; or a MiniGrid world 'minigrid:<env id>[@<layout seed>]'"""
     failure_prob: float = 0.3
-    """probability that an action fails (the paper: 0.3)"""
+    """probability that an action fails (the paper: 0.3; Four-Room only: MiniGrid worlds are
+    deterministic)"""
     dev_episode_steps: int = 1000
     """TimeLimit of the task-free development env (as smile_sb3/FourRoom-v0)"""
     acquisition_start_walk: int = 50
@@ -432,9 +435,37 @@ class ProtocolSettings(
             raise ValueError(f"gamma must lie in [0, 1), got {self.gamma}")
         if not isinstance(self.smile_kwargs, dict):
             raise ValueError(f"smile_kwargs must be a dict, got {self.smile_kwargs!r}")
-        n_free = FourRoomEnv(self.map).n_states  # ValueError on a bad map
+        world = minigrid_map(self.map)  # ValueError / ImportError on a bad MiniGrid map
+        if world is not None:
+            self._validate_minigrid()
+            n_free = 4 * world.free_cell_count()  # the goal cells' states (4 directions)
+        else:
+            n_free = FourRoomEnv(self.map).n_states  # ValueError on a bad map
         if self.skills > n_free - 1:
             raise ValueError(f"skills must be < {n_free} (free cells), got {self.skills}")
+
+    def _validate_minigrid(self) -> None:
+        """The settings a MiniGrid world (``map="minigrid:..."``) cannot take."""
+        if self.step_cap < 1:
+            raise ValueError(
+                f"step_cap must be >= 1 on the MiniGrid world {self.map!r} (MiniGrid always "
+                f"truncates: step_cap is its max_steps), got {self.step_cap}"
+            )
+        if self.goal_set != "nonstart":
+            raise ValueError(
+                f"goal_set must be 'nonstart' on the MiniGrid world {self.map!r} (its goals are "
+                f"the free cells other than the start), got {self.goal_set!r}"
+            )
+        if self.acquisition_start != "reset":
+            raise ValueError(
+                f"acquisition_start must be 'reset' on the MiniGrid world {self.map!r} ('uniform' "
+                f"starts are built for Four-Room maps), got {self.acquisition_start!r}"
+            )
+        if self.subgoal_rule in UNSUPPORTED_RULES:
+            raise ValueError(
+                f"subgoal_rule {self.subgoal_rule!r} cannot run on the MiniGrid world "
+                f"{self.map!r}: {UNSUPPORTED_RULES[self.subgoal_rule]}"
+            )
 
     def smile_arguments(self) -> dict[str, Any]:
         """Keyword arguments of :class:`~smile_sb3.SMILe` (development and Random options);
