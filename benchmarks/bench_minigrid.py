@@ -21,11 +21,14 @@ Three parts, each written to ``OUT/results.json`` (and rendered to ``OUT/table.m
   (max) over goals of SMILe's steps over the mean (max) of Q's; mean over seeds [95%
   bootstrap CI across seeds]. ``--engine compiled`` (the default) runs development
   (``SMILe(engine="auto")``) and the tasks (:class:`~smile_sb3.engine.CompiledQLearning`, the
-  same learner and settings, on each goal's world tabulated through ``MiniGridState``'s
-  ``get_state`` / ``set_state``) on the compiled engine, falling back to the Python path (and
-  saying so) for an env that does not tabulate; ``--engine python`` runs both on the wrappers
-  (``OptionsWrapper`` + ``OptionQLearning``). ``results.json`` records which engine ran each
-  stage (``fourrooms.engines``, and each development's ``engines``).
+  same learner and settings, on each goal's world: the task-free world tabulated once through
+  ``MiniGridState``'s ``get_state`` / ``set_state``, the goal's reward and termination patched
+  in, :meth:`smile_sb3.experiments.worlds.MiniGridWorld.goal_world`, which is what tabulating
+  the goal's env gives, as ``reproduce compare``'s MiniGrid maps have it) on the compiled
+  engine, falling back to the Python path (and saying so) for an env that does not tabulate;
+  ``--engine python`` runs both on the wrappers (``OptionsWrapper`` + ``OptionQLearning``).
+  ``results.json`` records which engine ran each stage (``fourrooms.engines``, and each
+  development's ``engines``).
 
   *The engine's reward at the goal.* MiniGrid pays ``1 - 0.9 t / max_steps`` on reaching the
   goal at step ``t``; a tabulated world has one reward per transition, recorded as on a first
@@ -85,7 +88,9 @@ import smile_sb3
 from smile_sb3 import OptionQLearning, OptionSet, OptionsWrapper, SMILe, StateIndexer
 from smile_sb3._lock import lock_output
 from smile_sb3.experiments.runner import run_tasks, task_seed
+from smile_sb3.experiments.settings import ProtocolSettings
 from smile_sb3.experiments.stats import bootstrap_ci
+from smile_sb3.experiments.worlds import MiniGridWorld
 from smile_sb3.options import atomic_write_bytes
 from smile_sb3.wrappers.minigrid import MiniGridState, make_minigrid
 
@@ -101,6 +106,10 @@ REPRODUCE = "python benchmarks/bench_minigrid.py --goals 30 --seeds 5"
 """The command that makes ``benchmarks/results/minigrid/`` (all parts; each part's own command
 is in its ``meta``)."""
 ENGINES = ("compiled", "python")
+WORLD = MiniGridWorld(FOUR_ROOMS)  # layout of seed 0
+"""The FourRooms world of the tasks (``compare --maps minigrid:MiniGrid-FourRooms-v0``'s)."""
+TASKS = ProtocolSettings(map=f"minigrid:{FOUR_ROOMS}", step_cap=STEP_CAP)
+"""What :data:`WORLD` reads of the tasks: their step cap."""
 
 
 # --- speed ---------------------------------------------------------------------------------
@@ -180,7 +189,7 @@ def _develop(
 # --- tasks ---------------------------------------------------------------------------------
 def _task(task: tuple[int, tuple[int, int], str, str | None, int]) -> dict[str, Any]:
     dev, goal, method, options_hex, seed = task
-    env = make_minigrid(FOUR_ROOMS, goal=goal, max_steps=STEP_CAP)
+    env = WORLD.task_env(TASKS, goal)
     options = None if options_hex is None else OptionSet.from_bytes(bytes.fromhex(options_hex))
     wrapped = OptionsWrapper(env, options, gamma=TASK["gamma"], max_option_steps=STEP_CAP)
     model = OptionQLearning(wrapped, seed=seed, **TASK)
@@ -215,16 +224,19 @@ def _install_worlds(worlds: dict[tuple[int, int], Any]) -> None:
     _WORLDS.update(worlds)
 
 
-def _goal_world(goal: tuple[int, int]) -> tuple[Any, int | None] | str:
-    """The goal's task env on the engine: ``(world, step_cap)``, or why it cannot be."""
-    from smile_sb3.engine import EngineEnv
+_BASE: list[Any] = []
+"""The task-free world of the tasks, tabulated once (in the process that builds the worlds)."""
 
-    env = make_minigrid(FOUR_ROOMS, goal=goal, max_steps=STEP_CAP)
+
+def _goal_world(goal: tuple[int, int]) -> tuple[Any, int | None] | str:
+    """The goal's task world on the engine: ``(world, step_cap)``, or why it cannot be."""
     try:
-        eng = EngineEnv.of(env)
+        if not _BASE:
+            _BASE.append(WORLD.base_world(TASKS))
+        world = WORLD.goal_world(TASKS, _BASE[0], goal)
     except (TypeError, ValueError) as exc:  # WorldDescriptionError, TabulationError
         return f"{type(exc).__name__}: {exc}"
-    return eng.world, eng.step_cap
+    return world, world.step_cap
 
 
 def _task_compiled(task: tuple[int, tuple[int, int], str, str | None, int]) -> dict[str, Any]:
@@ -280,7 +292,7 @@ def _summarize(
 
 def _draw_goals(n: int, seed: int) -> list[tuple[int, int]]:
     """``n`` goal cells drawn uniformly without replacement (seed ``seed``) from the free cells."""
-    cells = MiniGridState(gym.make(FOUR_ROOMS)).free_cells()
+    cells = WORLD.goal_cells()
     pick = np.random.default_rng(seed).choice(len(cells), n, replace=False)
     return [(int(cells[i][0]), int(cells[i][1])) for i in sorted(pick)]
 

@@ -552,27 +552,44 @@ _RULES = {
 @renderer("compare.table", "compare/results.json")
 def compare_table(res: dict[str, Any]) -> str:
     """Every rule's ratio to Q-learning per map and learner, and the Playworld's Q/rule."""
+    return _compare(res)
+
+
+@renderer("compare.rules", "{0}/results.json", args=("RUN",))
+def compare_rules(res: dict[str, Any], run: str) -> str:
+    """``compare.table`` of another compare run (e.g. ``minigrid/compare``): a rule skipped on
+    a map says so; no Playworld column when the run had no Playworld part."""
+    return _compare(res)
+
+
+def _compare(res: dict[str, Any]) -> str:
     maps = res["config"]["maps"].split(",")
     learners = res["config"]["learners"].split(",")
+    with_playworld = bool(res["playworld"])
     rows = []
     for rule in res["config"]["rules"].split(","):
         cells = [_RULES.get(rule, rule)]
         for m in maps:
             for learner in learners:
-                r = res["four_room"][m][learner]["summary"][rule]
+                r = res["four_room"][m][learner]["summary"].get(rule)
+                if r is None:  # a rule that cannot read the map (results.json's skipped_rules)
+                    cells.append("skipped")
+                    continue
                 cells.append(
                     f"{_ci(r['ratio_mean'], r['ratio_mean_ci'], '.2f')} / "
                     f"{r['ratio_max']:.2f} ({100 * r['win_rate']:.0f}%)"
                 )
-        pw = [res["playworld"][learner].get(rule) for learner in learners]
-        if any(p is None for p in pw):
-            cells.append("(Four-Room only)")
-        else:
-            cells.append(" / ".join(_stat(p["final_ratio_q_over_smile"], ".2f") for p in pw))
+        if with_playworld:
+            pw = [res["playworld"][learner].get(rule) for learner in learners]
+            if any(p is None for p in pw):
+                cells.append("(Four-Room only)")
+            else:
+                cells.append(" / ".join(_stat(p["final_ratio_q_over_smile"], ".2f") for p in pw))
         rows.append(cells)
     header = ["subgoals"] + [f"{m} {learner}" for m in maps for learner in learners]
     header[1] += ": mean / max ratio (wins)"
-    header.append(f"Playworld Q/rule ({' / '.join(learners)})")
+    if with_playworld:
+        header.append(f"Playworld Q/rule ({' / '.join(learners)})")
     return _table(header, rows)
 
 

@@ -334,6 +334,25 @@ def test_table1_renderer_on_a_tiny_result() -> None:
     )
 
 
+def test_compare_rules_renderer_says_a_skipped_rule() -> None:
+    def summary(ratio: float) -> dict[str, Any]:
+        return {"ratio_mean": ratio, "ratio_mean_ci": [ratio - 0.1, ratio + 0.1],
+                "ratio_max": 1.0, "win_rate": 0.5}  # fmt: skip
+
+    m = "minigrid:MiniGrid-Empty-6x6-v0"
+    res = {
+        "config": {"maps": m, "learners": "recommended", "rules": "smile,hallways"},
+        "four_room": {m: {"recommended": {"summary": {"smile": summary(0.5)}}}},
+        "playworld": {},
+    }
+    assert _call("compare.rules", res, "minigrid/compare").splitlines() == [
+        f"| subgoals | {m} recommended: mean / max ratio (wins) |",
+        "|---|---|",
+        "| SMILe (Eq. 1-2) | 0.50 [0.40, 0.60] / 1.00 (50%) |",
+        "| Hallways (oracle) | skipped |",
+    ]
+
+
 def test_registering_a_name_twice_is_refused() -> None:
     with pytest.raises(ValueError, match="registered twice"):
         rd.renderer("value")(lambda: "")

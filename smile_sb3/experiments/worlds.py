@@ -123,8 +123,10 @@ def skipped_rules(map_name: str, rules: tuple[str, ...]) -> dict[str, str]:
     Four-Room map).
 
     Example:
-        >>> skipped_rules("minigrid:MiniGrid-Empty-5x5-v0", ("smile", "hallways"))
-        {'hallways': 'the hallways rule is an oracle ...'}
+        >>> list(skipped_rules("minigrid:MiniGrid-Empty-5x5-v0", ("smile", "hallways")))
+        ['hallways']
+        >>> skipped_rules("13x13", ("smile", "hallways"))
+        {}
     """
     if not is_minigrid_map(map_name):
         return {}
