@@ -264,3 +264,29 @@ def test_generalize_without_minigrid_keeps_its_config() -> None:
         ).validate()
     with pytest.raises(ValueError, match="not a registered MiniGrid env id"):
         gz.GeneralizeConfig(minigrid="MiniGrid-Nope-v0").validate()
+
+
+def test_table1_experiments_refuse_a_minigrid_map(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """four-room and sweep run Table 1's Random baseline (goal states): Four-Room maps only."""
+    from smile_sb3.experiments import sweep
+
+    argv = ["reproduce", "four-room", "--map", FOUR_ROOMS, "--out", str(tmp_path / "fr")]
+    assert main([*argv, "--no-progress"]) == 2
+    assert "reproduce four-room runs Four-Room maps" in capsys.readouterr().err
+    assert not (tmp_path / "fr").exists()
+    with pytest.raises(ValueError, match="reproduce sweep runs Four-Room maps"):
+        sweep.SweepConfig(maps=f"10x10,{FOUR_ROOMS}").validate()
+
+
+def test_minigrid_results_identical_for_any_jobs(tmp_path: Path) -> None:
+    outs = []
+    for jobs in (1, 2):
+        out = tmp_path / f"jobs{jobs}"
+        cfg = compare.CompareConfig(
+            out=str(out), maps=EMPTY, rules="smile,random", jobs=jobs, figures=False, **TINY
+        )
+        compare.run(cfg)
+        outs.append((out / "results.json").read_bytes())
+    assert outs[0] == outs[1]

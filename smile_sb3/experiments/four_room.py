@@ -84,6 +84,7 @@ from smile_sb3.experiments.settings import (
     with_defaults,
 )
 from smile_sb3.experiments.stats import summarise as summarise_methods
+from smile_sb3.experiments.worlds import four_room_only
 from smile_sb3.options import atomic_write_bytes
 
 __all__ = [
@@ -348,6 +349,7 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
     Returns:
         the results dict (also in ``results.json``).
     """
+    four_room_only(cfg.map, "reproduce four-room")
     t_start, out, backend = start(cfg)
     jobs = backend.jobs
     # 1. development (SMILe: max(seeds, density_runs) runs; Random: seeds runs)
@@ -489,6 +491,7 @@ def phase_runs(cfg: FourRoomConfig) -> str:
 
 def _run_cli(args: Any) -> int:
     cfg = dataclass_from_args(FourRoomConfig, args)
+    four_room_only(cfg.map, "reproduce four-room")
     cfg.validate()
     print(phase_runs(cfg), flush=True)
     results = run(cfg)

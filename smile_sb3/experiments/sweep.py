@@ -84,6 +84,7 @@ from smile_sb3.experiments.settings import (
     with_defaults,
 )
 from smile_sb3.experiments.stats import curve_summary, summarise
+from smile_sb3.experiments.worlds import four_room_only
 from smile_sb3.options import OptionSet
 
 __all__ = [
@@ -226,6 +227,7 @@ class SweepConfig(MapsSettings, BudgetSettings, GoalSettings, RunSettings, Figur
         check_jobs(self.jobs)
         check_engine(self.engine)
         for m in maps:
+            four_room_only(m, "reproduce sweep")
             for s in sk:
                 self.four_room(m, 0, s).validate()  # a bad map, skill count or field
 

@@ -38,6 +38,7 @@ __all__ = [
     "MINIGRID_PREFIX",
     "UNSUPPORTED_RULES",
     "MiniGridWorld",
+    "four_room_only",
     "is_minigrid_map",
     "minigrid_map",
     "skipped_rules",
@@ -116,6 +117,27 @@ def _parse(name: str) -> MiniGridWorld:
             f"MiniGrid-FourRooms-v0, MiniGrid-DoorKey-8x8-v0){hint}"
         )
     return MiniGridWorld(env_id, int(seed) if sep else 0)
+
+
+def four_room_only(map_name: str, experiment: str) -> None:
+    """Raise ``ValueError`` if ``map_name`` is a MiniGrid world: ``experiment`` runs Table 1's
+    Random baseline (options to random goal *states*, ``develop_random``), built for Four-Room
+    maps only.
+
+    Example:
+        >>> try:
+        ...     four_room_only("minigrid:MiniGrid-FourRooms-v0", "reproduce sweep")
+        ... except ValueError as exc:
+        ...     print(str(exc)[:60])
+        reproduce sweep runs Four-Room maps (Table 1's Random baseli
+        >>> four_room_only("13x13", "reproduce sweep")  # a Four-Room map: nothing
+    """
+    if is_minigrid_map(map_name):
+        raise ValueError(
+            f"{experiment} runs Four-Room maps (Table 1's Random baseline draws goal states), not "
+            f"the MiniGrid world {map_name!r}: run it with reproduce compare --maps minigrid:... "
+            "(its rule 'random' is the random-subgoal baseline)"
+        )
 
 
 def skipped_rules(map_name: str, rules: tuple[str, ...]) -> dict[str, str]:
