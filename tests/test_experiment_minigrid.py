@@ -97,8 +97,6 @@ def test_settings_a_minigrid_world_cannot_take() -> None:
     ProtocolSettings(map=FOUR_ROOMS).validate()
     with pytest.raises(ValueError, match="develop_random"):
         protocol.develop_random(ProtocolSettings(map=EMPTY), 0)
-    with pytest.raises(ValueError, match="diffusion times"):
-        protocol.diffusion_of(ProtocolSettings(map=EMPTY), [None])
     # no rule left for a MiniGrid world
     with pytest.raises(ValueError, match="no rule of rules 'hallways' can run"):
         compare.CompareConfig(maps=EMPTY, rules="hallways").validate()
@@ -149,12 +147,38 @@ def test_both_engines_learn_a_minigrid_task() -> None:
         assert res["truncated"] == sum(n >= 80 for n in res["lengths"])
 
 
+def test_diffusion_time_of_a_minigrid_world_by_hand() -> None:
+    """Empty-5x5 without options: 36 states (3 x 3 cells x 4 directions), all reachable; the
+    diffusion time over them is the exact mean first-passage time of its random walk, here
+    checked against a direct solve of m[s, t] = 1 + sum_k M[s, k] m[k, t] for one target."""
+    cfg = ProtocolSettings(map="minigrid:MiniGrid-Empty-5x5-v0", dev_episode_steps=50)
+    P, states = worlds.MiniGridWorld("MiniGrid-Empty-5x5-v0").transition_tensor(cfg)
+    assert P.shape == (36, 3, 36) and len(states) == 36
+    assert np.allclose(P.sum(axis=2), 1.0)
+    (dt,) = protocol.diffusion_of(cfg, [None])
+    M = P.mean(axis=1)
+    total = 0.0
+    for t in range(36):
+        keep = np.arange(36) != t
+        m = np.linalg.solve(np.eye(35) - M[np.ix_(keep, keep)], np.ones(35))
+        total += m.sum()
+    assert dt["primitive"] == pytest.approx(total / (36 * 35))
+    assert dt["decisions"] == pytest.approx(dt["primitive"])  # primitives only: 1 step each
+    # FourRooms: the wall cells' ids are in the observation space but not among the states
+    P, states = worlds.MiniGridWorld("MiniGrid-FourRooms-v0").transition_tensor(cfg)
+    assert P.shape[0] == 17 * 17 * 4 and len(states) < P.shape[0]
+
+
 # --- reproduce compare ---------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def four_rooms_run(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, Path]:
     out = tmp_path_factory.mktemp("compare_minigrid")
     cfg = compare.CompareConfig(
-        out=str(out), maps=f"10x10,{FOUR_ROOMS}", rules="smile,random,hallways", **TINY
+        out=str(out),
+        maps=f"10x10,{FOUR_ROOMS}",
+        rules="smile,random,hallways",
+        diffusion=False,  # ~15 s per option set on FourRooms' 1,040 states: on Empty below
+        **TINY,
     )
     return compare.run(cfg), out
 
@@ -176,16 +200,14 @@ def test_compare_has_a_minigrid_row(four_rooms_run: tuple[dict, Path]) -> None:
     )
     assert set(res["skipped_rules"]) == {FOUR_ROOMS}
     assert "oracle" in res["skipped_rules"][FOUR_ROOMS]["hallways"]
-    assert list(res["diffusion_time"]) == ["10x10"] and FOUR_ROOMS in res["diffusion_skipped"]
     assert res["engines"]["tasks"][FOUR_ROOMS]["used"] == "compiled"
     assert res["engines"]["development"]["used"] == "compiled"
     assert (out / "options" / f"{FOUR_ROOMS}_smile_dev1.zip").exists()
     table = (out / "table.md").read_text()
     assert f"### {FOUR_ROOMS}, recommended learner" in table
     assert "Hallways (oracle): skipped (the hallways rule is an oracle" in table
-    assert "Diffusion time: not computed for MiniGrid worlds" in table
     assert (out / "subgoals.png").stat().st_size > 0
-    # the Four-Room map beside it is untouched: all three rules, its diffusion times
+    # the Four-Room map beside it keeps all three rules
     assert list(res["four_room"]["10x10"]["recommended"]["summary"]) == [
         "q_learning",
         "smile",
@@ -197,21 +219,29 @@ def test_compare_has_a_minigrid_row(four_rooms_run: tuple[dict, Path]) -> None:
 def test_a_four_room_only_run_has_no_minigrid_keys(tmp_path: Path) -> None:
     cfg = compare.CompareConfig(out=str(tmp_path), maps="10x10", rules="smile", **TINY)
     res = compare.run(cfg)
-    assert "skipped_rules" not in res and "diffusion_skipped" not in res
+    assert "skipped_rules" not in res
     assert "MiniGrid" not in (tmp_path / "table.md").read_text()
 
 
 def test_every_graph_rule_runs_on_a_minigrid_world(tmp_path: Path) -> None:
     rules = "smile,betweenness,eigenoptions,covering,random"
     cfg = compare.CompareConfig(
-        out=str(tmp_path), maps=EMPTY, rules=rules, figures=False, engine="python", **TINY
+        out=str(tmp_path),
+        maps=EMPTY,
+        rules=rules,
+        figures=False,
+        engine="python",
+        **{**TINY, "seeds": 1},
     )
     res = compare.run(cfg)
     assert list(res["four_room"][EMPTY]["recommended"]["summary"])[1:] == rules.split(",")
     assert "skipped_rules" not in res
     assert res["engines"]["tasks"][EMPTY]["used"] == "python"
     for rule, sets in res["subgoals"][EMPTY].items():
-        assert len(sets) == 2 and all(len(s) == 1 for s in sets), rule
+        assert len(sets) == 1 and all(len(s) == 1 for s in sets), rule
+    dt = res["diffusion_time"][EMPTY]  # over the reachable states, as the hand check above
+    assert list(dt) == ["q_learning", *rules.split(",")] and len(dt["smile"]) == 1
+    assert all(v > 0 for vs in dt.values() for v in vs)
 
 
 # --- reproduce generalize ------------------------------------------------------------------------

@@ -322,7 +322,10 @@ def mean_first_passage_times(M: np.ndarray, d: np.ndarray | None = None) -> np.n
 
 
 def diffusion_times(
-    P: np.ndarray, options: OptionSet | None = None, max_option_steps: int | None = 1000
+    P: np.ndarray,
+    options: OptionSet | None = None,
+    max_option_steps: int | None = 1000,
+    states: Sequence[int] | np.ndarray | None = None,
 ) -> dict[str, float]:
     """Diffusion time (Machado, Bellemare & Bowling 2017) with options, in two units.
 
@@ -336,24 +339,44 @@ def diffusion_times(
         P: primitive dynamics, shape ``(n_states, n_primitive, n_states)``.
         options: the options (``None``: primitives only).
         max_option_steps: the wrapper's cap on one option execution.
+        states: the states the pairs are drawn from (default: all), a set the decision chain
+            never leaves (e.g. the states reachable in a world whose state ids also number
+            cells the agent never occupies, such as MiniGrid's walls); the chain is restricted
+            to them.
 
     Returns:
         ``{"primitive": time in primitive steps, "decisions": time in decisions}``.
+
+    Raises:
+        ValueError: the chain leaves ``states``.
 
     Example:
         >>> import numpy as np
         >>> P = np.array([[[0.0, 1.0]], [[1.0, 0.0]]])  # 2 states, 1 action: swap
         >>> diffusion_times(P)
         {'primitive': 1.0, 'decisions': 1.0}
+        >>> P3 = np.zeros((3, 1, 3)); P3[0, 0, 1] = P3[1, 0, 0] = P3[2, 0, 2] = 1.0
+        >>> diffusion_times(P3, states=[0, 1])  # state 2 is never reached: left out
+        {'primitive': 1.0, 'decisions': 1.0}
     """
     dm = decision_model(P, options, max_option_steps)
-    n = dm.transition.shape[0]
+    chain, duration = dm.transition, dm.duration
+    if states is not None:
+        idx = np.asarray(states, dtype=np.int64)
+        chain = chain[np.ix_(idx, idx)]
+        if not np.allclose(chain.sum(axis=1), 1.0):
+            raise ValueError(
+                "states must be closed under the decision chain (no decision leaves them); "
+                f"it leaves the {len(idx)} given states"
+            )
+        duration = duration[idx]
+    n = chain.shape[0]
     if n < 2:
         return {"primitive": 0.0, "decisions": 0.0}
     off = ~np.eye(n, dtype=bool)
     out = {}
-    for unit, d in (("primitive", dm.duration), ("decisions", np.ones(n))):
-        m = mean_first_passage_times(dm.transition, d)
+    for unit, d in (("primitive", duration), ("decisions", np.ones(n))):
+        m = mean_first_passage_times(chain, d)
         out[unit] = float(m[off].mean())
     return out
 

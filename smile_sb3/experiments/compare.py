@@ -28,7 +28,8 @@ skill acquisition and the same task learners, every rule of :mod:`smile_sb3.disc
 layout, goals drawn from the free cells (a goal is a cell, reached facing any way), the tasks
 capped by MiniGrid's ``max_steps`` (``step_cap``, 1000). There a rule that cannot read the
 world (the Four-Room oracle ``hallways``) is skipped, and said so (``results.json``'s
-``skipped_rules``, the table), and no diffusion time is computed (``diffusion_skipped``).
+``skipped_rules``, the table); the diffusion times are over the states reachable from the
+start.
 
 Outputs in ``--out``: ``results.json`` (deterministic: identical for every ``--jobs``),
 ``table.md``, ``subgoals.png``, ``timing.json``, ``options/<map>_<rule>_dev<d>.zip``.
@@ -84,7 +85,7 @@ from smile_sb3.experiments.settings import (
     with_defaults,
 )
 from smile_sb3.experiments.stats import summarise
-from smile_sb3.experiments.worlds import DIFFUSION_SKIPPED, minigrid_map, skipped_rules
+from smile_sb3.experiments.worlds import minigrid_map, skipped_rules
 from smile_sb3.options import atomic_write_bytes
 from smile_sb3.tabular import DEFAULT_MECHANISMS, PAPER_LITERAL
 from smile_sb3.wrappers.minigrid import plot_minigrid_states
@@ -225,8 +226,6 @@ def format_tables(results: dict[str, Any]) -> str:
             f"{_RULE_LABELS.get(r, r)}: skipped ({why})."
             for r, why in skipped.get(map_name, {}).items()
         ]
-        if map_name in results.get("diffusion_skipped", {}):
-            notes.append(f"Diffusion time: {results['diffusion_skipped'][map_name]}.")
         for learner, res in per_learner.items():
             rows = []
             for m, r in res["summary"].items():
@@ -361,16 +360,13 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
             }
     # 3. diffusion times
     diffusion: dict[str, dict[str, list[float]]] = {}
-    diffusion_skipped = {m: DIFFUSION_SKIPPED for m in maps if minigrid_map(m) is not None}
     if cfg.diffusion:
         for m in maps:
-            if m in diffusion_skipped:
-                continue
-            hx = [sets[(m, r, d)] for r in rules for d in range(cfg.seeds)]
+            hx = [sets[(m, r, d)] for r in rules_of[m] for d in range(cfg.seeds)]
             fc = cfg.four_room(m, learners[0])
             dts = [dt["primitive"] for dt in diffusion_of(fc, [None, *hx], backend)]
             diffusion[m] = {Q: dts[:1]}
-            for k, r in enumerate(rules):
+            for k, r in enumerate(rules_of[m]):
                 diffusion[m][r] = dts[1 + k * cfg.seeds : 1 + (k + 1) * cfg.seeds]
     # 4. Playworld stage two
     playworld: dict[str, Any] = {}
@@ -422,8 +418,6 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
     skipped = {m: skipped_rules(m, rules) for m in maps if skipped_rules(m, rules)}
     if skipped:  # only where a map skipped a rule: the results of Four-Room maps keep their bytes
         results["skipped_rules"] = skipped
-    if cfg.diffusion and diffusion_skipped:
-        results["diffusion_skipped"] = diffusion_skipped
     if cfg.figures:
         plot_subgoals(results, out / "subgoals.png")
     write_text(out / "table.md", format_tables(results))

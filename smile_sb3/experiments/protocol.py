@@ -16,7 +16,7 @@ Read top-down:
 The world is the Four-Room map ``cfg.map`` (a generated map ``family:seed`` included), or a
 MiniGrid world written ``minigrid:<env id>[@<layout seed>]``
 (:mod:`~smile_sb3.experiments.worlds`): its goals are cells ``(x, y)``, its tasks MiniGrid's
-own (the step cap MiniGrid's ``max_steps``), with no diffusion times.
+own (the step cap MiniGrid's ``max_steps``), its diffusion times over the reachable states.
 
 Everything here takes :class:`~smile_sb3.experiments.settings.ProtocolSettings` (any
 experiment's config that composes them), never an experiment's config class.
@@ -47,7 +47,7 @@ from smile_sb3.experiments.settings import (
     check_jobs,
     learner_arguments,
 )
-from smile_sb3.experiments.worlds import DIFFUSION_SKIPPED, minigrid_map
+from smile_sb3.experiments.worlds import minigrid_map
 from smile_sb3.options import OptionSet
 from smile_sb3.smile import SMILe
 from smile_sb3.tabular import OptionQLearning
@@ -616,13 +616,8 @@ def diffusion_of(
     """The exact diffusion times (:func:`~smile_sb3.experiments.analysis.diffusion_times`) of
     each option set (bytes as hex; ``None``: primitives only) on ``cfg``'s Four-Room, in order;
     one option set per task on ``backend`` (its workers) where given, else in this process (the
-    same computation either way).
-
-    Raises:
-        ValueError: ``cfg.map`` is a MiniGrid world (no exact analysis there).
-    """
-    if minigrid_map(cfg.map) is not None:
-        raise ValueError(f"diffusion times of {cfg.map!r}: {DIFFUSION_SKIPPED}")
+    same computation either way). On a MiniGrid world: over the states reachable from its
+    start (:meth:`~smile_sb3.experiments.worlds.MiniGridWorld.transition_tensor`)."""
     tasks = [(cfg, h) for h in option_sets]
     if backend is None:
         return [_diffusion_task(t) for t in tasks]
@@ -631,6 +626,11 @@ def diffusion_of(
 
 def _diffusion_task(task: tuple[ProtocolSettings, str | None]) -> dict[str, float]:
     cfg, h = task
+    world = minigrid_map(cfg.map)
+    if world is not None:
+        P, states = world.transition_tensor(cfg)
+        options = None if h is None else OptionSet.from_bytes(bytes.fromhex(h))
+        return diffusion_times(P, options, cfg.option_cap, states=states)
     P = FourRoomEnv(cfg.map, cfg.failure_prob).transition_matrix()
     options = None if h is None else OptionSet.from_bytes(bytes.fromhex(h))
     return diffusion_times(P, options, cfg.option_cap)

@@ -20,9 +20,9 @@ is what the protocol asks of it:
   patched in (:meth:`MiniGridWorld.goal_world`): the world that tabulating the goal's env gives
   (``EngineEnv.of(make_minigrid(env_id, goal=..., ...))``), without enumerating it per goal.
 
-MiniGrid worlds are deterministic (``failure_prob`` does not apply) and have no exact analysis
-here (no diffusion times); the Four-Room oracle ``hallways`` cannot read them
-(:data:`UNSUPPORTED_RULES`).
+MiniGrid worlds are deterministic (``failure_prob`` does not apply); their diffusion times are
+over the states reachable from the start (:meth:`MiniGridWorld.transition_tensor`); the
+Four-Room oracle ``hallways`` cannot read them (:data:`UNSUPPORTED_RULES`).
 """
 
 from __future__ import annotations
@@ -53,12 +53,6 @@ UNSUPPORTED_RULES = {
 }
 """The subgoal rules that cannot run on a MiniGrid world, and why (the other rules of
 :mod:`smile_sb3.discovery` need only the transitions SMILe's babbling saw)."""
-
-DIFFUSION_SKIPPED = (
-    "not computed for MiniGrid worlds: the exact analysis (smile_sb3.experiments.analysis) "
-    "reads a Four-Room map's transition tensor"
-)
-"""Why a MiniGrid world has no diffusion times in the reports."""
 
 
 def is_minigrid_map(name: Any) -> bool:
@@ -231,9 +225,43 @@ class MiniGridWorld:
         t = sp.csr_array((terminal.astype(np.float64), (rows, cols)), shape=shape)
         return base.with_task(r, t)
 
+    def transition_tensor(self, cfg: Any) -> tuple[np.ndarray, np.ndarray]:
+        """The dynamics of the task-free world for the exact analysis
+        (:func:`~smile_sb3.experiments.analysis.diffusion_times`): ``P[s, a, s']`` over the
+        ``StateIndexer`` ids of the observation (those of cells the agent never occupies, e.g.
+        walls, hold a self-loop), and the ids of the states reachable from the start (closed
+        under the dynamics), the states the diffusion time is over.
+
+        Example:
+            >>> from smile_sb3.experiments.settings import ProtocolSettings
+            >>> P, states = MiniGridWorld("MiniGrid-Empty-5x5-v0").transition_tensor(
+            ...     ProtocolSettings())
+            >>> P.shape, len(states)   # 3x3 cells x 4 directions (no wall inside the border)
+            ((36, 3, 36), 36)
+        """
+        return _tensor(self.env_id, self.layout, int(cfg.dev_episode_steps))
+
     def free_cell_count(self) -> int:
         """The number of goal cells."""
         return len(_free_cells(self.env_id, self.layout))
+
+
+@functools.lru_cache(maxsize=2)
+def _tensor(env_id: str, layout: int, max_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    from smile_sb3.engine import EngineEnv
+
+    world = MiniGridWorld(env_id, layout)
+    base = EngineEnv.of(world.make(goal=False, max_steps=max_steps)).world
+    n, n_act = base.n_observations, base.n_actions
+    P = np.zeros((n, n_act, n))
+    rows = np.repeat(np.arange(base.n_states * n_act), np.diff(base.indptr))
+    s, a = np.divmod(rows, n_act)
+    obs = base.observation_ids
+    np.add.at(P, (obs[s], a, obs[base.next_state]), base.prob)
+    states = np.unique(obs)
+    never = np.setdiff1d(np.arange(n), states)
+    P[never, :, never] = 1.0
+    return P, states
 
 
 @functools.lru_cache(maxsize=16)
