@@ -1,6 +1,6 @@
 """The worlds the protocol runs on besides Four-Room: MiniGrid worlds, named by a map string.
 
-The ground floor of :mod:`smile_sb3.experiments`, beside nothing (it imports no other room of
+The bottom room of :mod:`smile_sb3.experiments`, under the settings (it imports no other room of
 it). Every experiment that takes Four-Room maps (``--maps`` of ``reproduce compare``, the
 ``map`` of a :class:`~smile_sb3.experiments.settings.ProtocolSettings`) also takes a MiniGrid
 world written ``minigrid:<env id>`` or ``minigrid:<env id>@<layout seed>`` (e.g.
