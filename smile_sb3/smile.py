@@ -27,6 +27,7 @@ from smile_sb3.callbacks.development import (
 from smile_sb3.discovery import DiscoveryContext, get_subgoal_rule
 from smile_sb3.interest import get_local_interest, select_solver
 from smile_sb3.model import TransitionModel
+from smile_sb3.option_models import one_option_model
 from smile_sb3.options import (
     Option,
     OptionSet,
@@ -56,6 +57,8 @@ ENGINES = ("auto", "compiled", "python")
 
 CHECKPOINT_VERSION = 1
 _CUSTOM = "<custom callable>"
+INITIATION_RULES = ("most_visited", "all", "reaching")
+"""The built-in ``initiation_rule`` values of :class:`SMILe`."""
 _PHASE = {"babbling": 1, "acquisition": 2, "motivating": 3}
 
 
@@ -238,8 +241,12 @@ class SMILe:
         gamma: gamma of Eq. 3 and of the options' reward sums.
         intrinsic_reward: reward paid at the subgoal.
         initiation_rule: ``"most_visited"`` (the paper's: states most visited during
-            acquisition), ``"all"`` (every state but the subgoal), or a callable
-            ``(visit_counts, subgoal) -> bool mask``.
+            acquisition), ``"all"`` (every state but the subgoal), ``"reaching"`` (beyond the
+            paper: the most-visited states from which the learned option, followed on the
+            babbling model's most frequent successors, reaches its subgoal within
+            ``max_option_steps`` primitive steps, 1000 when ``None``: states where the greedy
+            policy loops or stops elsewhere are left out; costs no environment step), or a
+            callable ``(visit_counts, subgoal) -> bool mask``.
         option_termination: ``"subgoal"`` (the paper: ``beta = 1`` only at the subgoal) or
             ``"learned"`` (also ``beta = 1`` in states where the acquisition phase propagated no
             subgoal value, ``max_a Q(s, a) <= 0``: there the greedy policy is an arbitrary
@@ -329,9 +336,9 @@ class SMILe:
         }
         for name, (val, lo) in ints.items():
             check_int(val, name, lo)
-        if not callable(initiation_rule) and initiation_rule not in ("most_visited", "all"):
+        if not callable(initiation_rule) and initiation_rule not in INITIATION_RULES:
             raise ValueError(
-                "initiation_rule must be 'most_visited', 'all' or a callable "
+                "initiation_rule must be 'most_visited', 'all', 'reaching' or a callable "
                 f"(visit_counts, subgoal) -> bool mask, got {initiation_rule!r}"
             )
         if option_termination not in (None, "subgoal", "learned"):
@@ -745,6 +752,8 @@ class SMILe:
             # an option may not start where it would stop at once
             counts = np.where(option.termination[: counts.size], 0, counts)
         option.initiation = self._initiation_set(counts, subgoal)
+        if self.initiation_rule == "reaching":
+            option.initiation &= self.reaches_on_model(option)
         option.name = f"o{len(self.options) + 1}_to_{subgoal}"
         option.meta.update(
             {"iteration": len(self.options), "learner": type(self.skill_learner).__name__}
@@ -774,6 +783,57 @@ class SMILe:
             if record is not None:
                 record.warnings.append(message)
         return option
+
+    def reaches_on_model(
+        self, option: Option, model: TransitionModel | None = None, threshold: float = 0.5
+    ) -> np.ndarray:
+        """The states from which ``option`` reaches its subgoal, on the estimated dynamics of
+        ``model``, within ``acquisition_episode_steps`` primitive steps with probability at
+        least ``threshold`` (``initiation_rule="reaching"``).
+
+        The estimate ``P[s, a, s']`` is the share of the primitive decisions ``(s, a)`` of the
+        babbling that led to ``s'`` (an ``(s, a)`` never tried stays in ``s``); the option runs
+        on it as the wrapper runs it (an earlier option it picks runs until it terminates), by
+        :func:`smile_sb3.option_models.one_option_model`. A state where the greedy policy loops,
+        stops elsewhere (a learned termination state) or takes longer than an acquisition
+        episode on most runs is left out. No environment step is taken.
+
+        Args:
+            option: the option (its policy may pick the options of ``self.options``).
+            model: the transition model; default the latest babbling model.
+            threshold: the least probability of reaching the subgoal in time.
+
+        Returns:
+            a bool mask over the option's states (``False`` at the subgoal; all ``False``
+            without a model).
+        """
+        model = self.model if model is None else model
+        n = option.n_states
+        if model is None:
+            return np.zeros(n, dtype=bool)
+        n_prim = self.options.n_primitive
+        P = np.zeros((n, n_prim, n))
+        for (s, a, s2), c in model.action_counts.items():
+            if a < n_prim and s < n and s2 < n:
+                P[s, a, s2] += c
+        tried = P.sum(axis=2)
+        P[tried == 0, :] = 0.0
+        rows, acts = np.nonzero(tried == 0)
+        P[rows, acts, rows] = 1.0
+        P /= P.sum(axis=2, keepdims=True)
+        starts = np.ones(n, dtype=bool)
+        if 0 <= option.subgoal < n:
+            starts[option.subgoal] = False
+        m = one_option_model(
+            P,
+            [*self.options, option],
+            len(self.options),
+            starts,
+            n_prim,
+            self.acquisition_episode_steps,
+            1e-9,
+        )
+        return starts & (m.termination[:, option.subgoal] >= threshold)
 
     def _initiation_set(self, counts: np.ndarray, subgoal: int) -> np.ndarray:
         """The initiation set from the acquisition visit counts, by ``initiation_rule``.

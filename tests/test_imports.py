@@ -48,7 +48,13 @@ FLOORS: list[tuple[str, ...]] = [
     ("smile_sb3.smile",),
     ("smile_sb3.skills",),
     ("smile_sb3.engine",),
-    ("smile_sb3.wrappers", "smile_sb3.tabular", "smile_sb3.smdp_dqn", "smile_sb3.smdp_ppo"),
+    (
+        "smile_sb3.wrappers",
+        "smile_sb3.tabular",
+        "smile_sb3.smdp_dqn",
+        "smile_sb3.smdp_ppo",
+        "smile_sb3.option_models",
+    ),
     ("smile_sb3.options",),
     (
         "smile_sb3.spaces",
