@@ -794,6 +794,8 @@ def mutation_table(after: dict[str, Any], before: dict[str, Any]) -> str:
 
 
 # --- SB3 hard-exploration benchmark (issue 23) ---------------------------------------------------
+SETS_OF_MAPS = ("selection", "evaluation")
+
 _SB3_WORLDS = {
     "four_room": "Four-Room 13x13",
     "nine_room": "nine rooms 22x22",
@@ -862,6 +864,90 @@ def sb3_pairs(res: dict[str, Any]) -> str:
     return _table(header, rows)
 
 
+_GEN_RULES = {
+    "smile": "SMILe",
+    "betweenness": "betweenness",
+    "covering": "covering",
+    "random": "random",
+}
+
+
+def _gen_families(res: dict[str, Any], sets: Sequence[str]) -> str:
+    rules = [r for r in res["config"]["rules"].split(",") if r in _GEN_RULES]
+    rows = []
+    for family, per_set in res["families"].items():
+        for name in sets:
+            per_rule = per_set[name]
+            cells = [family, name, str(per_rule[rules[0]]["maps"])]
+            for rule in rules:
+                a = per_rule[rule]
+                cells.append(
+                    f"{_ci(a['ratio_mean'], a['ratio_mean_ci'], '.2f')} "
+                    f"({_ci(a['ratio_max'], a['ratio_max_ci'], '.2f')})"
+                )
+            rows.append(cells)
+    header = ["family", "map seeds", "maps", *(f"{_GEN_RULES[r]}/Q mean (max)" for r in rules)]
+    return _table(header, rows)
+
+
+@renderer("generalize.families", "generalize/results.json")
+def generalize_families(res: dict[str, Any]) -> str:
+    """The generalization study: per family and set of map seeds, each rule / Q-learning."""
+    return _gen_families(res, SETS_OF_MAPS)
+
+
+@renderer("generalize.evaluation", "generalize/results.json")
+def generalize_evaluation(res: dict[str, Any]) -> str:
+    """The generalization study, the README's view: the evaluation maps only."""
+    return _gen_families(res, ("evaluation",))
+
+
+@renderer("generalize.goals", "generalize/results.json")
+def generalize_goals(res: dict[str, Any]) -> str:
+    """Issue 21's goals on the evaluation maps, per family: holds / does not hold."""
+    names = {
+        "mean": "SMILe/Q mean <= 0.75",
+        "max": "SMILe/Q max <= 0.9 (CI upper end < 1)",
+        "vs_betweenness": "SMILe <= betweenness (mean)",
+        "vs_random": "SMILe < random subgoals (mean)",
+    }
+    rows = [[family, *(v.get(k, "—") for k in names)] for family, v in res["verdicts"].items()]
+    return _table(["family", *names.values()], rows)
+
+
+@renderer("generalize.bill", "generalize/results.json")
+def generalize_bill(res: dict[str, Any]) -> str:
+    """The development bill per family (evaluation maps): SMILe's development steps, the steps
+    saved per task against Q-learning, and the break-even number of tasks (median over maps)."""
+    per: dict[str, list[dict[str, Any]]] = {}
+    for rec in res["maps"]:
+        if rec["set"] == "evaluation":
+            per.setdefault(rec["family"], []).append(rec["rules"]["smile"])
+    rows = []
+    for family, recs in per.items():
+        dev = [r["development_steps"] for r in recs]
+        saved = [r["steps_saved_per_task"] for r in recs]
+        even = [r["break_even_tasks"] for r in recs]
+        paying = [e for e in even if e != "never"]
+        rows.append(
+            [
+                family,
+                f"{sum(dev) / len(dev):,.0f}",
+                f"{sum(saved) / len(saved):,.0f}",
+                f"{len(paying)} of {len(recs)}",
+                f"{sorted(paying)[len(paying) // 2]:,.0f}" if paying else "never",
+            ]
+        )
+    header = [
+        "family",
+        "SMILe development steps (mean)",
+        "steps saved per task (mean)",
+        "maps where SMILe saves",
+        "break-even tasks (median of those)",
+    ]
+    return _table(header, rows)
+
+
 @renderer("sb3.goals", "sb3/results.json")
 def sb3_goals(res: dict[str, Any]) -> str:
     """bench_sb3.py: issue 23's goals, holds / does not hold, per world and pair."""
@@ -878,8 +964,9 @@ def sb3_goals(res: dict[str, Any]) -> str:
                     f"{names.get(g['plain'], g['plain'])}",
                     f"{g['ratio']:.2f} [{g['ratio_ci'][0]:.2f}, {g['ratio_ci'][1]:.2f}]",
                     "**holds**" if g["holds"] else "does not hold",
-                    "" if every is None else f"{a['reached']}/{a['n']}: "
-                    + ("**holds**" if every else "does not hold"),
+                    ""
+                    if every is None
+                    else f"{a['reached']}/{a['n']}: " + ("**holds**" if every else "does not hold"),
                 ]
             )
     header = ["World", "goal (CI's upper end below the twin's mean)", "ratio [95% CI]"]
