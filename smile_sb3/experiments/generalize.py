@@ -40,6 +40,7 @@ from smile_sb3.experiments.report import ci_cell, table, write_json, write_text
 from smile_sb3.experiments.runner import task_seed
 from smile_sb3.experiments.settings import (
     BudgetSettings,
+    FourRoomKwargsSettings,
     GoalSettings,
     Q,
     RulesSettings,
@@ -114,13 +115,15 @@ def parse_seeds(name: str, text: str) -> tuple[int, ...]:
 
 @dataclass
 @with_defaults(out="runs/generalize", goals=300, rules="smile,betweenness,covering,random")
-class GeneralizeConfig(RulesSettings, BudgetSettings, GoalSettings, SetSettings, RunSettings):
+class GeneralizeConfig(
+    RulesSettings, BudgetSettings, GoalSettings, SetSettings, FourRoomKwargsSettings, RunSettings
+):
     """Configuration of the generated-maps experiment (``smile-sb3 reproduce generalize``)."""
 
     FIELD_ORDER: ClassVar[tuple[str, ...]] = (
         *("families", "maps_per_family", "selection_seeds", "evaluation_seeds", "rules"),
         *("goals", "seeds", "seed", "jobs", "out", "episodes", "skills"),
-        *("babbling_episodes", "acquisition_episodes", "engine", "progress"),
+        *("babbling_episodes", "acquisition_episodes", "four_room_kwargs", "engine", "progress"),
     )
     """The order of the command-line options and of ``results.json``'s ``config``."""
 
@@ -188,7 +191,8 @@ class GeneralizeConfig(RulesSettings, BudgetSettings, GoalSettings, SetSettings,
         """The :class:`~smile_sb3.experiments.compare.CompareConfig` that runs every map: the
         recommended learner, no Playworld, no diffusion times, no figures."""
         same = ("rules", "goals", "seeds", "seed", "jobs", "episodes", "skills", "engine")
-        kw = {k: getattr(self, k) for k in (*same, "babbling_episodes", "acquisition_episodes")}
+        own = ("babbling_episodes", "acquisition_episodes", "four_room_kwargs")
+        kw = {k: getattr(self, k) for k in (*same, *own)}
         return compare.CompareConfig(
             **kw,
             maps=",".join(self.map_sets()),

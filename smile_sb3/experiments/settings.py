@@ -302,13 +302,21 @@ class DiffusionSettings:
 
 
 @dataclass
-class MapsSettings:
+class FourRoomKwargsSettings:
+    """Experiments that pass more :class:`~smile_sb3.experiments.four_room.FourRoomConfig`
+    fields to every Table 1 run (SMILe's arguments through its ``smile_kwargs``)."""
+
+    four_room_kwargs: dict[str, Any] = field(default_factory=dict)
+    """other FourRoomConfig fields, e.g. {"failure_prob": 0.1} or {"smile_kwargs":
+    {"initiation_rule": "reaching"}}"""
+
+
+@dataclass
+class MapsSettings(FourRoomKwargsSettings):
     """Experiments that run the Table 1 protocol on several Four-Room maps."""
 
     maps: str = "13x13,10x10"
     """comma-separated Four-Room maps"""
-    four_room_kwargs: dict[str, Any] = field(default_factory=dict)
-    """other FourRoomConfig fields, e.g. {"failure_prob": 0.1}"""
 
     def map_list(self) -> tuple[str, ...]:
         """The maps, in order."""
