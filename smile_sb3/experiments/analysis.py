@@ -8,6 +8,7 @@ available primitives and options; :func:`mean_first_passage_times` of a (semi-)M
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np

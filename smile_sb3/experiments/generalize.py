@@ -231,10 +231,10 @@ class GeneralizeConfig(
         )
 
     def results_config(self) -> dict[str, Any]:
-        # without MiniGrid worlds the config of before (the results keep their bytes)
-        d = results_config(
-            self, ("jobs", "out", "progress", *(() if self.minigrid else ("minigrid",)))
-        )
+        # without MiniGrid worlds or four_room_kwargs the config of before (the results keep
+        # their bytes)
+        unset = tuple(k for k in ("minigrid", "four_room_kwargs") if not getattr(self, k))
+        d = results_config(self, ("jobs", "out", "progress", *unset))
         d["learner_preset"] = {LEARNER: compare.LEARNER_PRESETS[LEARNER]}
         d["maps"] = self.map_sets()
         if self.minigrid:
