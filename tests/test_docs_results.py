@@ -383,3 +383,47 @@ def test_docstring_dialect_rewrites_rst_habits() -> None:
         "Beside `transition_matrix` and `smile_sb3.OptionSet`:\n\n"
         "    code\n\n    Examples:\n        >>> 1\n"
     )
+
+
+def test_generalize_renderers_on_a_hand_made_result() -> None:
+    def rule(mean: float, saved: float, even: float | str) -> dict[str, Any]:
+        return {
+            "ratio_mean": mean,
+            "ratio_mean_ci": [mean - 0.1, mean + 0.1],
+            "ratio_max": 1.0,
+            "ratio_max_ci": [0.9, 1.1],
+            "maps": 2,
+            "development_steps": 1000.0,
+            "steps_saved_per_task": saved,
+            "break_even_tasks": even,
+        }
+
+    sets = ("selection", "evaluation")
+    res = {
+        "config": {"rules": "smile,random"},
+        "families": {
+            "maze": {s: {"smile": rule(0.8, 0, 0), "random": rule(1.2, 0, 0)} for s in sets}
+        },
+        "verdicts": {
+            "maze": {
+                "mean": "does not hold",
+                "max": "holds",
+                "vs_betweenness": "holds",
+                "vs_random": "holds",
+            }
+        },
+        "maps": [
+            {"family": "maze", "set": "evaluation", "rules": {"smile": rule(0.8, 100.0, 10.0)}},
+            {"family": "maze", "set": "evaluation", "rules": {"smile": rule(0.9, 20.0, 50.0)}},
+            {"family": "maze", "set": "evaluation", "rules": {"smile": rule(1.1, -5.0, "never")}},
+            {"family": "maze", "set": "selection", "rules": {"smile": rule(0.5, 1e6, 0.001)}},
+        ],
+    }
+    families = _call("generalize.families", res)
+    assert "| maze | selection | 2 | 0.80 [0.70, 0.90] (1.00 [0.90, 1.10]) |" in families
+    assert "random/Q mean (max)" in families and families.count("| maze |") == 2
+    assert _call("generalize.evaluation", res).count("| maze |") == 1
+    assert "| maze | does not hold | holds | holds | holds |" in _call("generalize.goals", res)
+    # evaluation maps only: mean saved (100 + 20 - 5) / 3; the median break-even of the two
+    # maps that save (10, 50) is the upper one
+    assert "| maze | 1,000 | 38 | 2 of 3 | 50 |" in _call("generalize.bill", res)
