@@ -2,7 +2,7 @@
 
 Reads the output folder of ``smile-sb3 reproduce generalize`` (its ``compare/results.json``, with
 every task's cost, and ``compare/options/*.zip``, every option set) and measures, per map family,
-set and subgoal rule, from the exact option models (:func:`smile_sb3.experiments.analysis.option_models`
+set and subgoal rule, from the exact option models (:func:`smile_sb3.option_models.option_models`
 on the map's transition tensor, the options executed as the wrapper executes them):
 
 - ``reach``: the share of an option's initiation states from which one execution ends at its
@@ -39,12 +39,12 @@ import numpy as np
 from scipy.stats import spearmanr
 
 from smile_sb3.envs import FourRoomEnv
-from smile_sb3.experiments.analysis import option_models
+from smile_sb3.option_models import option_models
 from smile_sb3.options import OptionSet
 
 
 def bfs_distances(env: FourRoomEnv, sources: list[int]) -> np.ndarray:
-    """Shortest-path distances (primitive steps, noiseless moves) from the nearest of ``sources``."""
+    """Shortest-path distances (primitive steps, noiseless moves) from the nearest ``sources``."""
     P = env.transition_matrix()
     n = P.shape[0]
     nbrs = [np.flatnonzero(P[s].sum(axis=0) > 0) for s in range(n)]
@@ -90,7 +90,7 @@ def map_causes(
         for dev, subgoals in enumerate(per_dev):
             options = OptionSet.load(folder / "options" / f"{map_name}_{rule}_dev{dev}.zip", None)
             models = option_models(P, options, max_option_steps=1000)
-            for o, m, g in zip(options, models, subgoals, strict=True):
+            for m, g in zip(models, subgoals, strict=True):
                 starts = m.starts
                 offered += starts
                 if not starts.any():
@@ -158,7 +158,7 @@ def _fmt(v: Any) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("folder", type=Path, help="the --out folder of `smile-sb3 reproduce generalize`")
+    ap.add_argument("folder", type=Path, help="the --out folder of `reproduce generalize`")
     ap.add_argument("--sets", default="selection,evaluation", help="map sets to read")
     ap.add_argument("--rules", default="", help="rules to read (default: all of the run's)")
     args = ap.parse_args()
