@@ -907,20 +907,20 @@ def _gen_families(res: dict[str, Any], sets: Sequence[str]) -> str:
     return _table(header, rows)
 
 
-@renderer("generalize.families", "generalize/results.json")
-def generalize_families(res: dict[str, Any]) -> str:
-    """The generalization study: per family and set of map seeds, each rule / Q-learning."""
+@renderer("generalize.families", "{0}/results.json", args=("RUN",))
+def generalize_families(res: dict[str, Any], run: str) -> str:
+    """A generalization run (``RUN``, e.g. ``generalize``): per family and set, each rule / Q."""
     return _gen_families(res, SETS_OF_MAPS)
 
 
-@renderer("generalize.evaluation", "generalize/results.json")
-def generalize_evaluation(res: dict[str, Any]) -> str:
+@renderer("generalize.evaluation", "{0}/results.json", args=("RUN",))
+def generalize_evaluation(res: dict[str, Any], run: str) -> str:
     """The generalization study, the README's view: the evaluation maps only."""
     return _gen_families(res, ("evaluation",))
 
 
-@renderer("generalize.goals", "generalize/results.json")
-def generalize_goals(res: dict[str, Any]) -> str:
+@renderer("generalize.goals", "{0}/results.json", args=("RUN",))
+def generalize_goals(res: dict[str, Any], run: str) -> str:
     """Issue 21's goals on the evaluation maps, per family: holds / does not hold."""
     names = {
         "mean": "SMILe/Q mean <= 0.75",
@@ -932,8 +932,8 @@ def generalize_goals(res: dict[str, Any]) -> str:
     return _table(["family", *names.values()], rows)
 
 
-@renderer("generalize.bill", "generalize/results.json")
-def generalize_bill(res: dict[str, Any]) -> str:
+@renderer("generalize.bill", "{0}/results.json", args=("RUN",))
+def generalize_bill(res: dict[str, Any], run: str) -> str:
     """The development bill per family (evaluation maps): SMILe's development steps, the steps
     saved per task against Q-learning, and the break-even number of tasks (median over maps)."""
     per: dict[str, list[dict[str, Any]]] = {}
@@ -962,6 +962,23 @@ def generalize_bill(res: dict[str, Any]) -> str:
         "maps where SMILe saves",
         "break-even tasks (median of those)",
     ]
+    return _table(header, rows)
+
+
+@renderer("generalize.selection", "generalize_selection/results.json")
+def generalize_selection(res: dict[str, Any]) -> str:
+    """generalize_select.py: SMILe/Q per family on the selection maps, one row per variant."""
+    families = list(next(iter(res["variants"].values()))["families"])
+    rows = []
+    for name, v in res["variants"].items():
+        mark = " (chosen)" if name == res["chosen"] else ""
+        cells = [
+            f"{v['families'][f]['ratio_mean']:.3f} ({v['families'][f]['ratio_max']:.2f})"
+            for f in families
+        ]
+        kw = json.dumps(v["kwargs"]) if v["kwargs"] else "—"
+        rows.append([f"{name}{mark}", f"`{kw}`", *cells, f"**{v['criterion']:.3f}**"])
+    header = ["variant", "--four-room-kwargs", *families, "criterion: mean over maps"]
     return _table(header, rows)
 
 

@@ -419,11 +419,12 @@ def test_generalize_renderers_on_a_hand_made_result() -> None:
             {"family": "maze", "set": "selection", "rules": {"smile": rule(0.5, 1e6, 0.001)}},
         ],
     }
-    families = _call("generalize.families", res)
+    families = _call("generalize.families", res, "run")
     assert "| maze | selection | 2 | 0.80 [0.70, 0.90] (1.00 [0.90, 1.10]) |" in families
     assert "random/Q mean (max)" in families and families.count("| maze |") == 2
-    assert _call("generalize.evaluation", res).count("| maze |") == 1
-    assert "| maze | does not hold | holds | holds | holds |" in _call("generalize.goals", res)
+    assert _call("generalize.evaluation", res, "run").count("| maze |") == 1
+    goals = _call("generalize.goals", res, "run")
+    assert "| maze | does not hold | holds | holds | holds |" in goals
     # evaluation maps only: mean saved (100 + 20 - 5) / 3; the median break-even of the two
     # maps that save (10, 50) is the upper one
-    assert "| maze | 1,000 | 38 | 2 of 3 | 50 |" in _call("generalize.bill", res)
+    assert "| maze | 1,000 | 38 | 2 of 3 | 50 |" in _call("generalize.bill", res, "run")

@@ -1,0 +1,95 @@
+"""Choosing SMILe's settings for generated maps on the selection maps only (issue 21, part 2).
+
+Each variant is one ``smile-sb3 reproduce compare --rules smile`` run over the selection maps of
+``reproduce generalize`` (the same maps, goals, development and task seeds: a map's results do not
+depend on the other maps or rules of a run), with one ``--four-room-kwargs``; the reference is the
+SMILe column of the generalize run itself (compare's option termination, ``subgoal``). The
+criterion, fixed before the runs: the mean over the selection maps of SMILe/Q's mean ratio;
+lower is better. Q-learning's totals must be identical across the runs (checked: the variants are
+paired). Writes ``results.json`` (per variant and map the ratios, per family the means over maps,
+the criterion, the choice) and prints a markdown table::
+
+    MAPS=rooms:0,rooms:1,rooms:2,rooms:3,rooms:4,maze:0,...,open:4   # the selection maps
+    smile-sb3 reproduce compare --rules smile --maps $MAPS --learners recommended --goals 300 \\
+        --seeds 5 --no-playworld --no-diffusion --no-figures --jobs 2 \\
+        --four-room-kwargs '{"option_termination": "learned"}' --out runs/sel_learned
+    # ... one run per variant, then
+    python benchmarks/generalize_select.py --generalize runs/generalize \\
+        learned=runs/sel_learned reaching=runs/sel_reaching ... \\
+        --out benchmarks/results/generalize_selection
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+LEARNER = "recommended"
+
+
+def _ratios(res: dict[str, Any], maps: list[str]) -> dict[str, dict[str, float]]:
+    out = {}
+    for m in maps:
+        s = res["four_room"][m][LEARNER]["summary"]["smile"]
+        out[m] = {"ratio_mean": float(s["ratio_mean"]), "ratio_max": float(s["ratio_max"])}
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--generalize", type=Path, required=True, help="the generalize run's --out")
+    ap.add_argument("variants", nargs="+", help="NAME=FOLDER of each compare run")
+    ap.add_argument("--out", type=Path, required=True)
+    args = ap.parse_args()
+    gen = json.loads((args.generalize / "results.json").read_text())
+    ref = json.loads((args.generalize / "compare" / "results.json").read_text())
+    maps = [r["map"] for r in gen["maps"] if r["set"] == "selection"]
+    q_ref = {m: ref["four_room"][m][LEARNER]["totals"]["q_learning"] for m in maps}
+    runs: dict[str, Any] = {"subgoal (compare's)": {"kwargs": {}, "maps": _ratios(ref, maps)}}
+    for item in args.variants:
+        name, _, folder = item.partition("=")
+        res = json.loads((Path(folder) / "results.json").read_text())
+        for m in maps:
+            if res["four_room"][m][LEARNER]["totals"]["q_learning"] != q_ref[m]:
+                raise SystemExit(f"{folder}: Q-learning's totals on {m} differ: not paired")
+        runs[name] = {"kwargs": res["config"]["four_room_kwargs"], "maps": _ratios(res, maps)}
+    families = sorted({m.split(":")[0] for m in maps}, key=[m.split(":")[0] for m in maps].index)
+    for v in runs.values():
+        v["families"] = {
+            f: {
+                k: float(np.mean([v["maps"][m][k] for m in maps if m.startswith(f + ":")]))
+                for k in ("ratio_mean", "ratio_max")
+            }
+            for f in families
+        }
+        v["criterion"] = float(np.mean([v["maps"][m]["ratio_mean"] for m in maps]))
+    chosen = min(runs, key=lambda k: runs[k]["criterion"])
+    result = {
+        "experiment": "generalize_selection",
+        "criterion": "mean over the selection maps of SMILe/Q's mean ratio (lower is better)",
+        "selection_maps": maps,
+        "config": gen["config"],
+        "variants": runs,
+        "chosen": chosen,
+    }
+    args.out.mkdir(parents=True, exist_ok=True)
+    tmp = args.out / "results.json.tmp"
+    tmp.write_text(json.dumps(result, indent=1) + "\n")
+    tmp.replace(args.out / "results.json")
+    print("| variant | " + " | ".join(families) + " | criterion |")
+    print("|---|" + "---|" * (len(families) + 1))
+    for name, v in runs.items():
+        cells = [
+            f"{v['families'][f]['ratio_mean']:.3f} ({v['families'][f]['ratio_max']:.2f})"
+            for f in families
+        ]
+        print(f"| {name} | " + " | ".join(cells) + f" | {v['criterion']:.3f} |")
+    print(f"chosen: {chosen}")
+
+
+if __name__ == "__main__":
+    main()
