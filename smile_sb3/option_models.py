@@ -19,7 +19,7 @@ import scipy.sparse.linalg as spla
 
 from smile_sb3.options import OptionSet
 
-__all__ = ["OptionModel", "check_P", "one_option_model", "option_models"]
+__all__ = ["OptionModel", "SparseDynamics", "check_P", "one_option_model", "option_models"]
 
 
 @dataclass
@@ -117,8 +117,35 @@ def _resolve(
         stack = (*stack, a - n_prim)
 
 
+class SparseDynamics:
+    """A transition tensor stored as its nonzero rows: ``rows[(s, a)] = (ids, probs)`` (a pair
+    missing from ``rows`` stays in ``s``); :func:`one_option_model` takes it in place of a dense
+    ``P`` (memory proportional to the transitions, not to ``n_states ** 2``)."""
+
+    def __init__(
+        self, n_states: int, n_actions: int, rows: dict[tuple[int, int], tuple[Any, Any]]
+    ) -> None:
+        self.shape = (int(n_states), int(n_actions), int(n_states))
+        self.rows = {
+            k: (np.asarray(ids, dtype=np.int64), np.asarray(p, dtype=np.float64))
+            for k, (ids, p) in rows.items()
+        }
+
+    def row(self, s: int, a: int) -> tuple[np.ndarray, np.ndarray]:
+        """The successors of ``(s, a)`` and their probabilities."""
+        got = self.rows.get((s, a))
+        return got if got is not None else (np.array([s]), np.array([1.0]))
+
+
+def _row(P: Any, s: int, a: int) -> tuple[np.ndarray, np.ndarray]:
+    if isinstance(P, SparseDynamics):
+        return P.row(s, a)
+    ids = np.flatnonzero(P[s, a] > 0)
+    return ids, P[s, a, ids]
+
+
 def one_option_model(
-    P: np.ndarray,
+    P: np.ndarray | SparseDynamics,
     opts: Sequence[Any],
     j: int,
     starts: np.ndarray,
@@ -152,8 +179,8 @@ def one_option_model(
         s, stack = frontier.pop()
         c = index[(s, stack)]
         full, a = _resolve(opts, stack, s, n_prim)
-        for s2 in np.flatnonzero(P[s, a] > 0):
-            p = float(P[s, a, s2])
+        ids, probs = _row(P, s, a)
+        for s2, p in zip(ids.tolist(), probs.tolist(), strict=True):
             st = full
             while st and opts[st[-1]].terminates(int(s2)):
                 st = st[:-1]

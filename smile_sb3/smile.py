@@ -27,7 +27,7 @@ from smile_sb3.callbacks.development import (
 from smile_sb3.discovery import DiscoveryContext, get_subgoal_rule
 from smile_sb3.interest import get_local_interest, select_solver
 from smile_sb3.model import TransitionModel
-from smile_sb3.option_models import one_option_model
+from smile_sb3.option_models import SparseDynamics, one_option_model
 from smile_sb3.options import (
     Option,
     OptionSet,
@@ -796,7 +796,8 @@ class SMILe:
         on it as the wrapper runs it (an earlier option it picks runs until it terminates), by
         :func:`smile_sb3.option_models.one_option_model`. A state where the greedy policy loops,
         stops elsewhere (a learned termination state) or takes longer than an acquisition
-        episode on most runs is left out. No environment step is taken.
+        episode on most runs is left out. No environment step is taken; memory: the
+        transitions seen, plus an ``n_states x n_states`` table of where the option stops.
 
         Args:
             option: the option (its policy may pick the options of ``self.options``).
@@ -812,15 +813,16 @@ class SMILe:
         if model is None:
             return np.zeros(n, dtype=bool)
         n_prim = self.options.n_primitive
-        P = np.zeros((n, n_prim, n))
+        counts: dict[tuple[int, int], dict[int, int]] = {}
         for (s, a, s2), c in model.action_counts.items():
             if a < n_prim and s < n and s2 < n:
-                P[s, a, s2] += c
-        tried = P.sum(axis=2)
-        P[tried == 0, :] = 0.0
-        rows, acts = np.nonzero(tried == 0)
-        P[rows, acts, rows] = 1.0
-        P /= P.sum(axis=2, keepdims=True)
+                counts.setdefault((s, a), {})[s2] = c
+        rows = {}
+        for key, nxt in counts.items():
+            ids = np.array(sorted(nxt), dtype=np.int64)  # in id order, as a dense row
+            w = np.array([nxt[i] for i in ids.tolist()], dtype=np.float64)
+            rows[key] = (ids, w / w.sum())
+        P = SparseDynamics(n, n_prim, rows)  # an (s, a) never tried stays in s
         starts = np.ones(n, dtype=bool)
         if 0 <= option.subgoal < n:
             starts[option.subgoal] = False
