@@ -68,9 +68,9 @@ def option_steps_of(
     steps = np.ones(len(infos), dtype=np.int64)
     for i, info in enumerate(infos):
         k = info.get(OPTION_STEPS_INFO_KEY)
-        if k is None:
-            if missing is None:
-                continue
+        if k is None and missing is None:
+            k = 1  # a primitive step; an "option_discount" is still checked against gamma**1
+        elif k is None:
             raise ValueError(
                 f"{learner} needs info['{OPTION_STEPS_INFO_KEY}'] (the primitive steps of the "
                 f"decision) on every step; env {i} returned an info with the keys "

@@ -21,16 +21,36 @@ from smile_sb3.smdp_dqn.buffers import (
 
 def _buf(n_envs: int = 1, gamma: float = 0.5, size: int = 4, **kw: Any) -> SMDPReplayBuffer:
     return SMDPReplayBuffer(
-        size, spaces.Discrete(8), spaces.Discrete(3), device="cpu", n_envs=n_envs, gamma=gamma,
+        size,
+        spaces.Discrete(8),
+        spaces.Discrete(3),
+        device="cpu",
+        n_envs=n_envs,
+        gamma=gamma,
         **kw,
     )
 
 
-def _add(buf: SMDPReplayBuffer, infos: list[dict[str, Any]], obs: int = 0, nxt: int = 1,
-         action: int = 2, reward: float = 1.0, done: bool = False, **kw: Any) -> None:
+def _add(
+    buf: SMDPReplayBuffer,
+    infos: list[dict[str, Any]],
+    obs: int = 0,
+    nxt: int = 1,
+    action: int = 2,
+    reward: float = 1.0,
+    done: bool = False,
+    **kw: Any,
+) -> None:
     n = len(infos)
-    buf.add(np.full(n, obs), np.full(n, nxt), np.full(n, action), np.full(n, reward, np.float32),
-            np.full(n, done), infos, **kw)
+    buf.add(
+        np.full(n, obs),
+        np.full(n, nxt),
+        np.full(n, action),
+        np.full(n, reward, np.float32),
+        np.full(n, done),
+        infos,
+        **kw,
+    )
 
 
 def test_gamma_and_n_steps_arguments() -> None:
@@ -64,8 +84,11 @@ def test_option_steps_values() -> None:
     _add(b, [{"option_steps": 2.0}, {"option_steps": np.int64(3)}])  # integral floats are ints
     assert b.option_steps[0].tolist() == [2, 3]
     for bad in (0, -2, 1.5, False):
-        with pytest.raises(ValueError, match=r"info\['option_steps'\] must be an integer >= 1, "
-                           rf"got {bad!r} \(env 1\)"):
+        with pytest.raises(
+            ValueError,
+            match=r"info\['option_steps'\] must be an integer >= 1, "
+            rf"got {bad!r} \(env 1\)",
+        ):
             _add(b, [{}, {"option_steps": bad}])
 
 
@@ -73,8 +96,11 @@ def test_option_discount_must_match_gamma_to_the_k() -> None:
     b = _buf(gamma=0.5)
     _add(b, [{"option_steps": 3, "option_discount": 0.125 * (1 + 1e-7)}])  # within rel 1e-6
     _add(b, [{"option_steps": 3, "option_discount": np.float32(0.125)}])
-    with pytest.raises(ValueError, match=r"info\['option_discount'\]=0.126 does not equal "
-                       r"gamma\*\*option_steps=0.125 \(buffer gamma=0.5, option_steps=3\)"):
+    with pytest.raises(
+        ValueError,
+        match=r"info\['option_discount'\]=0.126 is not "
+        r"gamma\*\*option_steps=0.125 \(the buffer gamma=0.5, option_steps=3, env 0\)",
+    ):
         _add(b, [{"option_steps": 3, "option_discount": 0.126}])
     with pytest.raises(ValueError, match="same gamma"):
         _add(b, [{"option_discount": 0.25}])  # k = 1 when missing: gamma**1 = 0.5
@@ -89,8 +115,11 @@ def test_masks_explicit_flat_and_from_info() -> None:
     # explicit masks win over the infos
     _add(b, [{"next_action_mask": [0, 0, 0]}, {}], next_action_masks=np.ones((2, 3), bool))
     assert b.next_action_masks[2].all()
-    with pytest.raises(ValueError, match=r"info\['next_action_mask'\] must have shape \(3,\), "
-                       r"got \(2,\) \(env 1\)"):
+    with pytest.raises(
+        ValueError,
+        match=r"info\['next_action_mask'\] must have shape \(3,\), "
+        r"got \(2,\) \(env 1\)",
+    ):
         _add(b, [{}, {"next_action_mask": [1, 1]}])
 
 
@@ -105,8 +134,9 @@ def test_a_wrapped_buffer_overwrites_the_oldest_slot() -> None:
 
 def test_samples_by_hand() -> None:
     b = _buf(gamma=0.5, size=4)
-    _add(b, [{"option_steps": 3, "next_action_mask": [1, 0, 1]}], obs=2, nxt=5, action=1,
-         reward=0.75)
+    _add(
+        b, [{"option_steps": 3, "next_action_mask": [1, 0, 1]}], obs=2, nxt=5, action=1, reward=0.75
+    )
     _add(b, [{"TimeLimit.truncated": True}], obs=5, nxt=6, action=0, reward=-1.0, done=True)
     _add(b, [{}], obs=6, nxt=7, action=2, reward=2.0, done=True)
     s = b._get_samples(np.array([0, 1, 2]))
@@ -136,18 +166,33 @@ def test_memory_efficient_next_observation_is_the_next_slot() -> None:
 
 def test_sample_draws_env_columns_of_the_same_slot() -> None:
     b = _buf(n_envs=2, gamma=0.5)
-    b.add(np.array([1, 2]), np.array([3, 4]), np.array([0, 1]), np.array([10.0, 20.0]),
-          np.array([False, True]), [{"option_steps": 2}, {}],
-          next_action_masks=np.array([[1, 0, 0], [0, 1, 0]]))
+    b.add(
+        np.array([1, 2]),
+        np.array([3, 4]),
+        np.array([0, 1]),
+        np.array([10.0, 20.0]),
+        np.array([False, True]),
+        [{"option_steps": 2}, {}],
+        next_action_masks=np.array([[1, 0, 0], [0, 1, 0]]),
+    )
     np.random.seed(0)  # noqa: NPY002  (SB3's buffers draw from the global NumPy RNG)
     s = b.sample(32)
     seen = set()
-    for o, n, a, r, d, g, k, m in zip(s.observations, s.next_observations, s.actions, s.rewards,
-                                       s.dones, s.discounts, s.option_steps,
-                                       s.next_action_masks):
+    for o, n, a, r, d, g, k, m in zip(
+        s.observations,
+        s.next_observations,
+        s.actions,
+        s.rewards,
+        s.dones,
+        s.discounts,
+        s.option_steps,
+        s.next_action_masks,
+    ):
         row = (float(o), float(n), int(a), float(r), float(d), float(g), int(k), tuple(m.tolist()))
-        assert row in {(1.0, 3.0, 0, 10.0, 0.0, 0.25, 2, (True, False, False)),
-                       (2.0, 4.0, 1, 20.0, 1.0, 0.5, 1, (False, True, False))}
+        assert row in {
+            (1.0, 3.0, 0, 10.0, 0.0, 0.25, 2, (True, False, False)),
+            (2.0, 4.0, 1, 20.0, 1.0, 0.5, 1, (False, True, False)),
+        }
         seen.add(row[0])
     assert seen == {1.0, 2.0}  # both env columns are drawn
 
