@@ -247,6 +247,12 @@ def run_mutmut(key: str, work: Path, jobs: int) -> float:
         "PYTHONDONTWRITEBYTECODE": "1",
         "MPLBACKEND": "Agg",
         "PYTEST_DISABLE_PLUGIN_AUTOLOAD": "1",
+        # mutmut forks each mutant's test process from one that has run torch: with torch's
+        # OpenMP thread pool started there, the child hangs in its first parallel op (a
+        # Linear.forward of SMDPDQN's training) until the timeout, and a survivor is counted
+        # as a timeout (detected); with one thread torch never starts the pool
+        "OMP_NUM_THREADS": "1",
+        "MKL_NUM_THREADS": "1",
     }
     t = time.perf_counter()
     with open(log, "w", encoding="utf-8") as f:
