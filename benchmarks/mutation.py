@@ -136,6 +136,7 @@ MODULES: dict[str, Module] = {
             "tests/test_tabular.py",
             "tests/test_intra_option.py",
             "tests/test_interruption.py",
+            "tests/test_epsilon.py",
             "tests/test_mutants_tabular.py",
             "smile_sb3/tabular.py",
             *NO_MUTANT_DOCTESTS,
@@ -143,7 +144,13 @@ MODULES: dict[str, Module] = {
     ),
     "engine_learner": Module(
         ["smile_sb3/engine/learner.py"],
-        ["tests/test_engine.py", "tests/test_mutants_engine_learner.py"],
+        [
+            "tests/test_engine.py",
+            "tests/test_epsilon.py",
+            "tests/test_mutants_engine_learner.py",
+            "smile_sb3/engine/learner.py",
+            *NO_MUTANT_DOCTESTS,
+        ],
     ),
     "skills": Module(
         ["smile_sb3/skills/*"],

@@ -6,16 +6,19 @@ from __future__ import annotations
 
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import torch as th
 from gymnasium import spaces
+from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
 from smile_sb3.smdp_dqn.buffers import (
     SMDPDictReplayBuffer,
     SMDPDictReplayBufferSamples,
     SMDPReplayBuffer,
     SMDPReplayBufferSamples,
+    option_steps_of,
 )
 
 
@@ -197,9 +200,9 @@ def test_sample_draws_env_columns_of_the_same_slot() -> None:
     assert seen == {1.0, 2.0}  # both env columns are drawn
 
 
-def _dict_buf(**kw: Any) -> SMDPDictReplayBuffer:
+def _dict_buf(device: str = "cpu", **kw: Any) -> SMDPDictReplayBuffer:
     space = spaces.Dict({"pos": spaces.Discrete(8), "vec": spaces.Box(0.0, 1.0, (2,))})
-    return SMDPDictReplayBuffer(4, space, spaces.Discrete(3), device="cpu", gamma=0.5, **kw)
+    return SMDPDictReplayBuffer(4, space, spaces.Discrete(3), device=device, gamma=0.5, **kw)
 
 
 def test_dict_buffer_samples_by_hand() -> None:
@@ -221,3 +224,135 @@ def test_dict_buffer_samples_by_hand() -> None:
     with pytest.raises(ValueError, match="optimize_memory_usage=True is not supported with Dict"):
         _dict_buf(optimize_memory_usage=True)
     assert _dict_buf(optimize_memory_usage=False).n_actions == 3
+
+
+class _BoxEnv(gym.Env[Any, int]):
+    """Only spaces: VecNormalize reads the observation space."""
+
+    def __init__(self, space: spaces.Space[Any]) -> None:
+        self.observation_space = space
+        self.action_space = spaces.Discrete(3)
+
+
+def _vec_normalize(space: spaces.Space[Any]) -> VecNormalize:
+    """A VecNormalize whose statistics are set by hand: obs (x - (1, 2)) / (2, 4), reward / 2."""
+    vn = VecNormalize(DummyVecEnv([lambda: _BoxEnv(space)]), epsilon=0.0)
+    for rms in vn.obs_rms.values() if isinstance(vn.obs_rms, dict) else [vn.obs_rms]:
+        rms.mean = np.array([1.0, 2.0])
+        rms.var = np.array([4.0, 16.0])
+    vn.ret_rms.var = np.array(4.0)
+    return vn
+
+
+def test_sample_normalizes_observations_and_rewards_with_the_given_vec_normalize() -> None:
+    box = spaces.Box(-10.0, 10.0, (2,))
+    b = SMDPReplayBuffer(4, box, spaces.Discrete(3), device="cpu", gamma=0.5)
+    b.add(
+        np.array([[3.0, 6.0]]),
+        np.array([[5.0, -2.0]]),
+        np.array([1]),
+        np.array([3.0]),
+        np.array([False]),
+        [{}],
+    )
+    s = b.sample(1, env=_vec_normalize(box))
+    assert s.observations.tolist() == [[1.0, 1.0]]  # ((3 - 1) / 2, (6 - 2) / 4)
+    assert s.next_observations.tolist() == [[2.0, -1.0]]
+    assert s.rewards.tolist() == [[1.5]]  # 3 / sqrt(4)
+    raw = b.sample(1)  # without env: as stored
+    assert raw.observations.tolist() == [[3.0, 6.0]] and raw.rewards.tolist() == [[3.0]]
+
+
+def test_dict_sample_normalizes_observations_and_rewards_with_the_given_vec_normalize() -> None:
+    space = spaces.Dict({"pos": spaces.Box(-10.0, 10.0, (2,))})
+    b = SMDPDictReplayBuffer(4, space, spaces.Discrete(3), device="cpu", gamma=0.5)
+    b.add(
+        {"pos": np.array([[3.0, 6.0]])},
+        {"pos": np.array([[5.0, -2.0]])},
+        np.array([1]),
+        np.array([3.0]),
+        np.array([False]),
+        [{}],
+    )
+    s = b.sample(1, env=_vec_normalize(space))
+    assert s.observations["pos"].tolist() == [[1.0, 1.0]]
+    assert s.next_observations["pos"].tolist() == [[2.0, -1.0]]
+    assert s.rewards.tolist() == [[1.5]]
+
+
+def test_dict_sample_draws_env_columns_of_the_same_slot() -> None:
+    space = spaces.Dict({"pos": spaces.Discrete(8)})
+    b = SMDPDictReplayBuffer(4, space, spaces.Discrete(3), device="cpu", n_envs=2, gamma=0.5)
+    b.add(
+        {"pos": np.array([1, 2])},
+        {"pos": np.array([3, 4])},
+        np.array([0, 1]),
+        np.array([10.0, 20.0]),
+        np.array([False, False]),
+        [{"option_steps": 2}, {}],
+    )
+    np.random.seed(0)  # noqa: NPY002  (SB3's buffers draw from the global NumPy RNG)
+    s = b.sample(32)
+    rows = set(
+        zip(
+            s.observations["pos"].flatten().tolist(),
+            s.next_observations["pos"].flatten().tolist(),
+            s.discounts.flatten().tolist(),
+        )
+    )
+    assert rows == {(1.0, 3.0, 0.25), (2.0, 4.0, 0.5)}  # both columns, each its own fields
+
+
+def test_dict_sample_refuses_a_normalizer_that_drops_the_dict() -> None:
+    class Flattening:
+        def __init__(self, flatten_call: int) -> None:
+            self.calls, self.flatten_call = 0, flatten_call
+
+        def normalize_obs(self, obs: Any) -> Any:
+            self.calls += 1
+            return np.zeros(2) if self.calls == self.flatten_call else obs
+
+        def normalize_reward(self, reward: np.ndarray) -> np.ndarray:
+            return reward
+
+    b = _dict_buf()
+    obs = {"pos": np.array([1]), "vec": np.array([[0.25, 0.5]], dtype=np.float32)}
+    b.add(obs, obs, np.array([2]), np.array([3.0]), np.array([False]), [{}])
+    for call in (1, 2):  # the observations, then the next observations
+        with pytest.raises(TypeError, match="Dict observations expected"):
+            b.sample(1, env=Flattening(call))  # type: ignore[arg-type]
+
+
+def test_every_sampled_field_is_on_the_buffer_device() -> None:
+    # "meta": a device other than the default CPU that needs no GPU (tensors without data)
+    plain = SMDPReplayBuffer(4, spaces.Discrete(8), spaces.Discrete(3), device="meta", gamma=0.5)
+    _add(plain, [{"option_steps": 2}])
+    dict_ = _dict_buf(device="meta")
+    obs = {"pos": np.array([1]), "vec": np.array([[0.25, 0.5]], dtype=np.float32)}
+    dict_.add(obs, obs, np.array([2]), np.array([3.0]), np.array([False]), [{}])
+    for s in (plain.sample(2), dict_.sample(2)):
+        for name in s._fields:
+            tensors = getattr(s, name)
+            for t in tensors.values() if isinstance(tensors, dict) else [tensors]:
+                assert t.device.type == "meta", name
+
+
+def test_option_steps_of_with_missing_names_the_env_and_its_keys() -> None:
+    infos: list[dict[str, Any]] = [{"option_steps": 2}, {"reward": 1.0, "a": 0}]
+    with pytest.raises(
+        ValueError,
+        match=r"^PPO needs info\['option_steps'\] \(the primitive steps of the decision\) on "
+        r"every step; env 1 returned an info with the keys \['a', 'reward'\]: wrap the env$",
+    ):
+        option_steps_of(infos, 0.9, learner="PPO", missing="wrap the env")
+    assert option_steps_of(infos[:1], 0.9, learner="PPO", missing="x").tolist() == [2]
+    # without `missing` a missing k is a primitive step, also after an env that has one
+    assert option_steps_of([{}, {"option_steps": 3}, {}], 0.9, learner="PPO").tolist() == [1, 3, 1]
+
+
+def test_a_long_option_float32_discount_that_underflowed_is_accepted() -> None:
+    b = _buf(gamma=0.5)
+    # 0.5**150 = 7e-46 is below float32's smallest subnormal: a float32 info holds 0.0
+    assert float(np.float32(0.5**150)) == 0.0
+    _add(b, [{"option_steps": 150, "option_discount": np.float32(0.5**150)}])
+    assert b.option_steps[0, 0] == 150
