@@ -356,3 +356,17 @@ def test_a_long_option_float32_discount_that_underflowed_is_accepted() -> None:
     assert float(np.float32(0.5**150)) == 0.0
     _add(b, [{"option_steps": 150, "option_discount": np.float32(0.5**150)}])
     assert b.option_steps[0, 0] == 150
+
+
+def test_memory_efficient_buffer_reads_the_next_slots_observation() -> None:
+    # SB3's memory-efficient variant keeps one observation array: a slot's next observation is
+    # the observation stored in the next slot, not the next_obs given to add
+    b = _buf(size=3, optimize_memory_usage=True, handle_timeout_termination=False)
+    assert b.optimize_memory_usage and not hasattr(b, "next_observations")
+    _add(b, [{}], obs=1, nxt=4)
+    _add(b, [{}], obs=5, nxt=6)
+    assert b._get_samples(np.array([0])).next_observations.flatten().tolist() == [5.0]
+    plain = _buf(size=3)
+    _add(plain, [{}], obs=1, nxt=4)
+    _add(plain, [{}], obs=5, nxt=6)
+    assert plain._get_samples(np.array([0])).next_observations.flatten().tolist() == [4.0]
