@@ -136,6 +136,7 @@ MODULES: dict[str, Module] = {
             "tests/test_tabular.py",
             "tests/test_intra_option.py",
             "tests/test_interruption.py",
+            "tests/test_epsilon.py",
             "tests/test_mutants_tabular.py",
             "smile_sb3/tabular.py",
             *NO_MUTANT_DOCTESTS,
@@ -143,7 +144,13 @@ MODULES: dict[str, Module] = {
     ),
     "engine_learner": Module(
         ["smile_sb3/engine/learner.py"],
-        ["tests/test_engine.py", "tests/test_mutants_engine_learner.py"],
+        [
+            "tests/test_engine.py",
+            "tests/test_epsilon.py",
+            "tests/test_mutants_engine_learner.py",
+            "smile_sb3/engine/learner.py",
+            *NO_MUTANT_DOCTESTS,
+        ],
     ),
     "skills": Module(
         ["smile_sb3/skills/*"],
@@ -247,6 +254,12 @@ def run_mutmut(key: str, work: Path, jobs: int) -> float:
         "PYTHONDONTWRITEBYTECODE": "1",
         "MPLBACKEND": "Agg",
         "PYTEST_DISABLE_PLUGIN_AUTOLOAD": "1",
+        # mutmut forks each mutant's test process from one that has run torch: with torch's
+        # OpenMP thread pool started there, the child hangs in its first parallel op (a
+        # Linear.forward of SMDPDQN's training) until the timeout, and a survivor is counted
+        # as a timeout (detected); with one thread torch never starts the pool
+        "OMP_NUM_THREADS": "1",
+        "MKL_NUM_THREADS": "1",
     }
     t = time.perf_counter()
     with open(log, "w", encoding="utf-8") as f:
