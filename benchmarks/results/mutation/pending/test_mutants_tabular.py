@@ -90,3 +90,51 @@ def test_print_log_table_lays_out_sections_like_sb3() -> None:
     with contextlib.redirect_stdout(out):
         _print_log_table(values)
     assert out.getvalue() == "\n".join(lines) + "\n"
+
+
+def test_load_restores_the_counts_and_names_what_is_wrong(tmp_path: Any) -> None:
+    env = gym.make("FrozenLake-v1", is_slippery=False)
+    m = OptionQLearning(env, seed=0).learn(300)
+    path = m.save(tmp_path / "m")
+    back = OptionQLearning.load(path, env=env)
+    assert (back.num_timesteps, back.num_primitive_steps, back.num_episodes) == (
+        m.num_timesteps,
+        m.num_primitive_steps,
+        m.num_episodes,
+    )
+    np.testing.assert_array_equal(back.q_table, m.q_table)
+    missing = tmp_path / "nothing.zip"
+    with pytest.raises(FileNotFoundError, match=r"^model file not found: .*nothing\.zip$"):
+        OptionQLearning.load(missing, env=env)
+    junk = tmp_path / "junk.zip"
+    junk.write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match=r"junk\.zip is not a valid OptionQLearning file \("):
+        OptionQLearning.load(junk, env=env)
+    with pytest.raises(ValueError, match=r"^OptionQLearning\.load needs the env \(its observation"):
+        OptionQLearning.load(path)
+    box_actions = gym.make("MountainCarContinuous-v0")
+    with pytest.raises(TypeError, match=r"^env must have a Discrete action space, got Box"):
+        OptionQLearning.load(path, env=box_actions)
+    big = gym.make("FrozenLake-v1", map_name="8x8")
+    with pytest.raises(ValueError, match=r"^the model has 16 states but env has 64$"):
+        OptionQLearning.load(path, env=big)
+
+
+def test_greedy_policy_respects_the_envs_initiation_sets_by_default() -> None:
+    from chain_env import ChainEnv
+
+    from smile_sb3 import Option, OptionSet, OptionsWrapper
+
+    opts = OptionSet(2, 4)
+    opts.add(Option(np.ones(4, dtype=np.int64), 3, np.array([True, True, False, False]), 2))
+    m = OptionQLearning(OptionsWrapper(ChainEnv(4), opts, gamma=0.95), gamma=0.95)
+    q = np.zeros((4, 3))
+    q[:, 2] = 5.0  # the option looks best everywhere, but may start only in 0 and 1
+    q[2, 0] = 1.0
+    m.q_table = q
+    policy = m.greedy_policy()
+    assert policy.dtype == np.int64
+    assert policy.tolist() == [2, 2, 0, 0]  # in 3: the lowest available action (all Q = 0)
+    # masks given win over the env's table
+    masks = np.array([[False, True, True], [True, True, False], [True] * 3, [False, False, True]])
+    assert m.greedy_policy(masks).tolist() == [2, 0, 2, 2]
