@@ -138,3 +138,27 @@ def test_greedy_policy_respects_the_envs_initiation_sets_by_default() -> None:
     # masks given win over the env's table
     masks = np.array([[False, True, True], [True, True, False], [True] * 3, [False, False, True]])
     assert m.greedy_policy(masks).tolist() == [2, 0, 2, 2]
+
+
+def test_intra_option_updates_use_the_reward_alone_at_the_episodes_end() -> None:
+    from chain_env import ChainEnv
+
+    from smile_sb3 import Option, OptionSet, OptionsWrapper
+
+    opts = OptionSet(2, 3)
+    opts.add(Option(np.ones(3, dtype=np.int64), 2, np.array([True, True, False]), 2))
+    env = OptionsWrapper(ChainEnv(3, [0.0, 0.0, 1.0], terminal=2), opts, gamma=0.9)
+    m = OptionQLearning(
+        env, learning_rate=0.5, gamma=0.9, initial_q=2.0, exploration_rate=0.0,
+        tie_break="first", interrupt=False, intra_option=True,
+    )  # fmt: skip
+    q = np.full((3, 3), 2.0)
+    q[0, 2] = 3.0  # take the option in 0: right, right, into the terminal state 2
+    m.q_table = q
+    m.learn(100, max_episodes=1, log_interval=0)
+    # step (0, right, 0, 1): Q(0, right) = 2 + 0.5 (0 + 0.9 * 2 - 2) = 1.9; the option goes on
+    # in 1: Q(0, o) = 3 + 0.5 (0 + 0.9 * Q(1, o) - 3) = 2.4
+    # step (1, right, 1, 2), the episode's end: r alone, Q(1, right) = Q(1, o) = 2 + 0.5 (1 - 2)
+    # then the SMDP update (Eq. 3, terminal: no bootstrap): Q(0, o) = 2.4 + 0.5 (0.9 - 2.4)
+    expected = [[2.0, 1.9, 1.65], [2.0, 1.5, 1.5], [2.0, 2.0, 2.0]]
+    np.testing.assert_allclose(m.q_table, expected, rtol=0, atol=1e-12)
