@@ -913,12 +913,6 @@ def generalize_families(res: dict[str, Any], run: str) -> str:
     return _gen_families(res, SETS_OF_MAPS)
 
 
-@renderer("generalize.evaluation", "{0}/results.json", args=("RUN",))
-def generalize_evaluation(res: dict[str, Any], run: str) -> str:
-    """The generalization study, the README's view: the evaluation maps only."""
-    return _gen_families(res, ("evaluation",))
-
-
 @renderer("generalize.goals", "{0}/results.json", args=("RUN",))
 def generalize_goals(res: dict[str, Any], run: str) -> str:
     """Issue 21's goals on the evaluation maps, per family: holds / does not hold."""
