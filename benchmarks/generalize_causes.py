@@ -161,6 +161,10 @@ def main() -> None:
     ap.add_argument("folder", type=Path, help="the --out folder of `reproduce generalize`")
     ap.add_argument("--sets", default="selection,evaluation", help="map sets to read")
     ap.add_argument("--rules", default="", help="rules to read (default: all of the run's)")
+    ap.add_argument(
+        "--max-cells", type=int, default=0, help="only maps with at most this many free cells"
+    )
+    ap.add_argument("--out", type=Path, default=None, help="the JSON file written")
     args = ap.parse_args()
     sets = args.sets.split(",")
     keep = set(args.rules.split(",")) if args.rules else None
@@ -170,7 +174,7 @@ def main() -> None:
     groups: dict[tuple[str, str], list[str]] = defaultdict(list)
     for rec in gen["maps"]:
         name = rec["map"]
-        if rec["set"] not in sets:
+        if rec["set"] not in sets or (args.max_cells and rec["free_cells"] > args.max_cells):
             continue
         per_map[name] = map_causes(args.folder / "compare", name, compare, keep)
         groups[(rec["family"], rec["set"])].append(name)
@@ -187,10 +191,10 @@ def main() -> None:
                 row[c] = float(np.mean(vals)) if vals else None
             summary.setdefault(f"{family}/{set_name}", {})[rule] = row
             print(f"| {rule} | " + " | ".join(_fmt(row[c]) for c in COLUMNS) + " |")
-    (args.folder / f"causes_{'_'.join(sets)}.json").write_text(
-        json.dumps({"per_map": per_map, "summary": summary}, indent=1) + "\n"
-    )
-    print(f"\nwrote {args.folder}/causes_{'_'.join(sets)}.json")
+    out = args.out or args.folder / f"causes_{'_'.join(sets)}.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps({"per_map": per_map, "summary": summary}, indent=1) + "\n")
+    print(f"\nwrote {out}")
 
 
 if __name__ == "__main__":
