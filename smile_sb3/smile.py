@@ -242,11 +242,11 @@ class SMILe:
         intrinsic_reward: reward paid at the subgoal.
         initiation_rule: ``"most_visited"`` (the paper's: states most visited during
             acquisition), ``"all"`` (every state but the subgoal), ``"reaching"`` (beyond the
-            paper: the most-visited states from which the learned option, followed on the
-            babbling model's most frequent successors, reaches its subgoal within
-            ``max_option_steps`` primitive steps, 1000 when ``None``: states where the greedy
-            policy loops or stops elsewhere are left out; costs no environment step), or a
-            callable ``(visit_counts, subgoal) -> bool mask``.
+            paper: the most-visited states from which the learned option, run on the babbling
+            model's estimated dynamics, reaches its subgoal within ``acquisition_episode_steps``
+            primitive steps with probability >= 0.5, see :meth:`reaches_on_model`: states where
+            the greedy policy loops, stops elsewhere or detours are left out; no environment
+            step), or a callable ``(visit_counts, subgoal) -> bool mask``.
         option_termination: ``"subgoal"`` (the paper: ``beta = 1`` only at the subgoal) or
             ``"learned"`` (also ``beta = 1`` in states where the acquisition phase propagated no
             subgoal value, ``max_a Q(s, a) <= 0``: there the greedy policy is an arbitrary
