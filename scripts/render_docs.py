@@ -881,16 +881,8 @@ def sb3_pairs(res: dict[str, Any]) -> str:
     return _table(header, rows)
 
 
-_GEN_RULES = {
-    "smile": "SMILe",
-    "betweenness": "betweenness",
-    "covering": "covering",
-    "random": "random",
-}
-
-
 def _gen_families(res: dict[str, Any], sets: Sequence[str]) -> str:
-    rules = [r for r in res["config"]["rules"].split(",") if r in _GEN_RULES]
+    rules = res["config"]["rules"].split(",")
     rows = []
     for family, per_set in res["families"].items():
         for name in sets:
@@ -903,7 +895,7 @@ def _gen_families(res: dict[str, Any], sets: Sequence[str]) -> str:
                     f"({_ci(a['ratio_max'], a['ratio_max_ci'], '.2f')})"
                 )
             rows.append(cells)
-    header = ["family", "map seeds", "maps", *(f"{_GEN_RULES[r]}/Q mean (max)" for r in rules)]
+    header = ["family", "map seeds", "maps", *(f"{_RULES.get(r, r)} / Q mean (max)" for r in rules)]
     return _table(header, rows)
 
 

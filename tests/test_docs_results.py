@@ -421,7 +421,7 @@ def test_generalize_renderers_on_a_hand_made_result() -> None:
     }
     families = _call("generalize.families", res, "run")
     assert "| maze | selection | 2 | 0.80 [0.70, 0.90] (1.00 [0.90, 1.10]) |" in families
-    assert "random/Q mean (max)" in families and families.count("| maze |") == 2
+    assert "Random subgoals / Q mean (max)" in families and families.count("| maze |") == 2
     goals = _call("generalize.goals", res, "run")
     assert "| maze | does not hold | holds | holds | holds |" in goals
     # evaluation maps only: mean saved (100 + 20 - 5) / 3; the median break-even of the two
