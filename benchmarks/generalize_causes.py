@@ -43,11 +43,14 @@ from smile_sb3.option_models import option_models
 from smile_sb3.options import OptionSet
 
 
-def bfs_distances(env: FourRoomEnv, sources: list[int]) -> np.ndarray:
+def neighbours(P: np.ndarray) -> list[np.ndarray]:
+    """The states one primitive step can reach from each state of ``P[s, a, s']``."""
+    return [np.flatnonzero(P[s].sum(axis=0) > 0) for s in range(P.shape[0])]
+
+
+def bfs_distances(nbrs: list[np.ndarray], sources: list[int]) -> np.ndarray:
     """Shortest-path distances (primitive steps, noiseless moves) from the nearest ``sources``."""
-    P = env.transition_matrix()
-    n = P.shape[0]
-    nbrs = [np.flatnonzero(P[s].sum(axis=0) > 0) for s in range(n)]
+    n = len(nbrs)
     dist = np.full(n, np.inf)
     frontier = list(dict.fromkeys(sources))
     for s in frontier:
@@ -77,10 +80,11 @@ def map_causes(
     """The measured causes of one map, per rule (those of ``keep``; default all)."""
     env = FourRoomEnv(map=map_name)
     P = env.transition_matrix()
+    nbrs = neighbours(P)
     goals = np.asarray(compare["goals"][map_name])
     totals = compare["four_room"][map_name]["recommended"]["totals"]
     q = np.asarray(totals["q_learning"], dtype=float).mean(axis=0)  # per goal
-    start_dist = bfs_distances(env, [env.start_state])
+    start_dist = bfs_distances(nbrs, [env.start_state])
     out: dict[str, Any] = {"free_cells": int(env.n_states)}
     for rule, per_dev in compare["subgoals"][map_name].items():
         if keep is not None and rule not in keep:
@@ -104,18 +108,15 @@ def map_causes(
                 useless.append(float(r < 0.5))
                 init.append(float(starts.mean()))
                 cut.append(float(m.interrupted[starts].mean()))
-                d = bfs_distances(env, [int(g)])[starts]
+                d = bfs_distances(nbrs, [int(g)])[starts]
                 ok = (at_goal > 0.5) & (d > 0)
                 if ok.any():
                     stretch.append(float((m.duration[starts][ok] / d[ok]).mean()))
         offered /= len(per_dev)
         ratio = np.asarray(totals[rule], dtype=float).mean(axis=0) / q
-        sub_dist = np.array(
-            [
-                min(bfs_distances(env, [int(s) for s in sg])[goal] for sg in per_dev)
-                for goal in goals
-            ]
-        )
+        # per goal, the distance to the nearest subgoal of the nearest development seed's set
+        per_seed = [bfs_distances(nbrs, [int(s) for s in sg]) for sg in per_dev]
+        sub_dist = np.min(np.stack(per_seed), axis=0)[goals]
         worst = np.argsort(-ratio)[: max(1, len(ratio) // 10)]
         out[rule] = {
             "ratio_mean": float(ratio.mean()),
