@@ -57,7 +57,7 @@ def main() -> None:
             if res["four_room"][m][LEARNER]["totals"]["q_learning"] != q_ref[m]:
                 raise SystemExit(f"{folder}: Q-learning's totals on {m} differ: not paired")
         runs[name] = {"kwargs": res["config"]["four_room_kwargs"], "maps": _ratios(res, maps)}
-    families = sorted({m.split(":")[0] for m in maps}, key=[m.split(":")[0] for m in maps].index)
+    families = list(dict.fromkeys(m.split(":")[0] for m in maps))  # in map order
     for v in runs.values():
         v["families"] = {
             f: {
