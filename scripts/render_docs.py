@@ -968,6 +968,33 @@ def generalize_selection(res: dict[str, Any]) -> str:
     return _table(header, rows)
 
 
+@renderer("playworld.budget", "playworld_budget/results.json")
+def playworld_budget(res: dict[str, Any]) -> str:
+    """playworld_budget.py: the Playworld's development budgets, selection and evaluation seeds."""
+    rows = []
+    for name in ("selection", "evaluation"):
+        for r in res[name]:
+            budget = {k: r[k] for k in ("babbling_episodes", "acquisition_episodes", "max_skills")}
+            mark = " (chosen)" if budget == res["chosen"] else ""
+            lo, hi = r["ratio_with_development_ci95"]
+            rows.append(
+                [
+                    f"{name} (base seed {r['base_seed']})",
+                    f"{r['babbling_episodes']} / {r['acquisition_episodes']} / "
+                    f"{r['max_skills']}{mark}",
+                    f"{r['development_steps']:,.0f}",
+                    f"{r['smile_stage_two_total']:,.0f}",
+                    f"{r['q_total']:,.0f}",
+                    f"**{r['ratio_with_development']:.2f}** [{lo:.2f}, {hi:.2f}]",
+                    f"{r['ratio_stage_two_only']:.2f}",
+                ]
+            )
+    header = ["seeds", "babbling / acquisition episodes / max skills", "development steps"]
+    header += ["SMILe stage two", "Q-learning", "Q / SMILe, development counted [95% CI]"]
+    header += ["Q / SMILe stage two alone"]
+    return _table(header, rows)
+
+
 @renderer("sb3.goals", "sb3/results.json")
 def sb3_goals(res: dict[str, Any]) -> str:
     """bench_sb3.py: issue 23's goals, holds / does not hold, per world and pair."""
