@@ -174,6 +174,11 @@ MODULES: dict[str, Module] = {
             *NO_MUTANT_DOCTESTS,
             *_deselect(
                 "tests/test_options_envs.py::test_smdp_dqn_trains_over_options",
+                # a whole SMILe development on MiniGrid twice (60 s; every MiniGridState
+                # function reaches it, so each survivor there cost 80 s); the wrapper's own
+                # determinism is test_same_seed_same_result's. Deselecting a test can only
+                # lower the kill rate
+                "tests/test_minigrid.py::test_smile_same_seed_same_options_and_skip_obs_is_invisible",
             ),
         ],
     ),
