@@ -509,7 +509,8 @@ class OptionQLearning:
         if cb is not None:
             cb.on_training_start(locals(), globals())
             cb.on_rollout_start()
-        self._loop(total_timesteps, cb, int(log_interval), max_episodes)
+        if max_episodes is None or int(max_episodes) > 0:  # max_episodes=0: no episode to run
+            self._loop(total_timesteps, cb, int(log_interval), max_episodes)
         if cb is not None:
             cb.on_rollout_end()
             cb.on_training_end()
@@ -817,11 +818,17 @@ class OptionQLearning:
         qbuf = io.BytesIO()
         np.save(qbuf, self.q_table, allow_pickle=False)
         with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+            # a ZipInfo member is stored as its compress_type says, not as the ZipFile's
             zf.writestr(
                 zipfile.ZipInfo("data.json", (1980, 1, 1, 0, 0, 0)),
                 json.dumps(self.get_parameters(), sort_keys=True),
+                zipfile.ZIP_DEFLATED,
             )
-            zf.writestr(zipfile.ZipInfo("q_table.npy", (1980, 1, 1, 0, 0, 0)), qbuf.getvalue())
+            zf.writestr(
+                zipfile.ZipInfo("q_table.npy", (1980, 1, 1, 0, 0, 0)),
+                qbuf.getvalue(),
+                zipfile.ZIP_DEFLATED,
+            )
         atomic_write_bytes(p, buf.getvalue())
         return p
 

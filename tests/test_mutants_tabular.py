@@ -5,6 +5,7 @@ the survivors of a partial before-run, their after-run not yet measured)."""
 from __future__ import annotations
 
 import re
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -206,6 +207,42 @@ def test_an_integer_box_state_table_has_a_row_per_observation_seen() -> None:
         m.learn(1, reset_num_timesteps=False)
         assert m.q_table.shape == (m.indexer.n_states, 2)
     assert m.indexer.n_states == 4  # 30 random steps on a 4-chain reach every state
+
+
+class _Ring(gym.Env[Any, int]):
+    """Four states on a ring as an integer ``Box``; action 1 = +1, 0 = -1; arriving in 0 pays 1."""
+
+    def __init__(self) -> None:
+        self.n = 4
+        self.observation_space = spaces.Box(0, 3, shape=(1,), dtype=np.int64)
+        self.action_space = spaces.Discrete(2)
+        self.s = 0
+
+    def reset(self, *, seed: int | None = None, options: Any = None) -> Any:
+        super().reset(seed=seed)
+        self.s = 0
+        return np.array([0]), {}
+
+    def step(self, action: int) -> Any:
+        self.s = (self.s + (1 if int(action) == 1 else -1)) % 4
+        return np.array([self.s]), float(self.s == 0), False, False, {}
+
+
+def test_intra_option_rows_of_states_seen_inside_an_option_are_in_q_table() -> None:
+    from smile_sb3 import Option, OptionSet, OptionsWrapper
+
+    o_r = Option(np.ones(4, dtype=np.int64), 0, None, 2)  # +1 until 0
+    env = OptionsWrapper(_Ring(), OptionSet(2, 4, options=[o_r]), gamma=0.5)
+    q = np.zeros((2, 3))
+    q[0, 1] = q[1, 2] = 1.0  # +1 in 0, then o_r in 1: 1 -> 2 -> 3 -> 0 (ids: the positions)
+    m = _learner(env, q, interrupt=False, intra_option=True)
+    m.learn(2)
+    # decision 1 (0, +1, 0, 1): Q(0, +1) = 1 + 0.5 (0 + 0.5 * 1 - 1) = 0.75
+    # o_r: (1, +1, 0, 2): Q(1, o) = 1 + 0.5 (0 + 0.5 Q(2, o) - 1) = 0.5; (2, +1, 0, 3): all 0;
+    # (3, +1, 1, 0): Q(3, +1) = Q(3, o) = 0.5 (1 + 0.5 * max(0, 0.75)) = 0.6875 (o ends in 0);
+    # SMDP: R = 0.25, discount 0.125: Q(1, o) = 0.5 + 0.5 (0.25 + 0.125 * 0.75 - 0.5)
+    expected = [[0.0, 0.75, 0.0], [0.0, 0.0, 0.421875], [0.0] * 3, [0.0, 0.6875, 0.6875]]
+    np.testing.assert_allclose(m.q_table, expected, rtol=0, atol=1e-12)
 
 
 @KINDS
@@ -571,3 +608,300 @@ def test_verbose_1_prints_the_log_table_without_a_logger(capsys: Any) -> None:
     assert "| rollout/" in out and re.search(r"\n\|     ep_len_mean +\| 2 +\|\n", out)
     OptionQLearning(_Lengths([2]), verbose=0, seed=0).learn(2, log_interval=1)
     assert capsys.readouterr().out == ""
+
+
+# --- construction, learn's arguments, seeding ------------------------------------------------
+def test_defaults_are_the_documented_ones() -> None:
+    from chain_env import ChainEnv
+
+    from smile_sb3 import Option, OptionSet, OptionsWrapper
+    from smile_sb3.tabular import DEFAULT_MECHANISMS
+
+    m = OptionQLearning(ChainEnv(3))
+    assert {k: getattr(m, k) for k in DEFAULT_MECHANISMS} == DEFAULT_MECHANISMS
+    assert m.initial_q == 0.0 and np.all(m.q_table == 0.0)
+    assert (m.num_timesteps, m.num_primitive_steps, m.num_episodes) == (0, 0, 0)
+    m.learn(2, reset_num_timesteps=False)  # counted from 0
+    assert (m.num_timesteps, m.num_primitive_steps) == (2, 2)
+    w = OptionsWrapper(ChainEnv(3), OptionSet(2, 3, options=[Option(np.ones(3, int), 2)]))
+    m = OptionQLearning(w)
+    assert w.interrupt == m._interrupt_hook and w.record_primitives is True
+
+
+def test_an_options_wrapper_without_options_gets_no_hooks() -> None:
+    from chain_env import ChainEnv
+
+    from smile_sb3 import OptionSet, OptionsWrapper
+
+    w = OptionsWrapper(ChainEnv(3), OptionSet(2, 3))
+    OptionQLearning(w, interrupt=True, intra_option=True).learn(5)
+    assert w.interrupt is None and w.record_primitives is False
+
+
+@KINDS
+def test_intra_option_false_gives_the_smdp_update_only(kind: str) -> None:
+    from chain_env import ChainEnv
+
+    from smile_sb3 import Option
+
+    o_a = Option(np.ones(4, dtype=np.int64), 3, None, 2)  # right to 3
+    env = _options_env(kind, ChainEnv(4, [0.0, 1.0, 2.0, 3.0]), [o_a], 0.5)
+    q = np.zeros((4, 3))
+    q[0, 2] = 1.0
+    m = _learner(env, q, interrupt=False, intra_option=False)
+    m.learn(1)
+    expected = q.copy()
+    expected[0, 2] = 1.0 + 0.5 * (2.75 - 1.0)  # R = 1 + 0.5 * 2 + 0.25 * 3, max Q(3, .) = 0
+    np.testing.assert_allclose(m.q_table, expected, rtol=0, atol=1e-12)
+    assert env.record_primitives is False
+    # the same where the wrapper records the primitive steps anyway
+    env = _options_env(kind, ChainEnv(4, [0.0, 1.0, 2.0, 3.0]), [o_a], 0.5)
+    env.set_record_primitives(True)
+    m = _learner(env, q, interrupt=False, intra_option=False)
+    m.learn(1)
+    np.testing.assert_allclose(m.q_table, expected, rtol=0, atol=1e-12)
+
+
+def test_bad_env_messages_name_what_was_given() -> None:
+    with pytest.raises(TypeError, match=r"^env must be a gymnasium\.Env \(not a VecEnv\), got str"):
+        OptionQLearning("FrozenLake-v1")  # type: ignore[arg-type]
+    with pytest.raises(TypeError, match=r"^OptionQLearning needs a Discrete action space, got Box"):
+        OptionQLearning(gym.make("MountainCarContinuous-v0"))
+
+
+def test_learn_accepts_zero_steps_and_names_a_bad_max_episodes() -> None:
+    m = _scripted()
+    assert m.learn(0) is m and (m.num_timesteps, m.num_episodes) == (0, 0)
+    with pytest.raises(ValueError, match=r"^max_episodes must be >= 0 or None, got -1$"):
+        m.learn(10, max_episodes=-1)
+
+
+def test_max_episodes_zero_runs_no_episode() -> None:
+    m = _scripted()
+    m.learn(100, max_episodes=0, log_interval=0)  # "also stop after 0 episodes": nothing runs
+    assert (m.num_timesteps, m.num_episodes, m.episode_lengths) == (0, 0, [])
+
+
+def test_learn_restarts_the_counters_by_default() -> None:
+    from chain_env import ChainEnv
+
+    m = OptionQLearning(ChainEnv(3), seed=0)
+    m.learn(3)
+    m.learn(2)
+    assert (m.num_timesteps, m.num_primitive_steps) == (2, 2)
+
+
+def test_tensorboard_runs_continue_only_without_reset_num_timesteps(tmp_path: Any) -> None:
+    from chain_env import ChainEnv
+
+    m = OptionQLearning(ChainEnv(3), seed=0, tensorboard_log=str(tmp_path))
+    m.learn(2)
+    m.learn(2)
+    m.learn(2, reset_num_timesteps=False)  # SB3: goes on writing the latest run
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["OptionQLearning_1", "OptionQLearning_2"]
+
+
+def test_progress_bar_runs_sb3s_progress_bar_callback(monkeypatch: Any) -> None:
+    import stable_baselines3.common.callbacks as cbs
+    from chain_env import ChainEnv
+
+    steps: list[int] = []
+
+    class Bar(cbs.BaseCallback):
+        def _on_step(self) -> bool:
+            steps.append(self.num_timesteps)
+            return True
+
+    monkeypatch.setattr(cbs, "ProgressBarCallback", Bar)
+    OptionQLearning(ChainEnv(3), seed=0).learn(3, progress_bar=True)
+    assert steps == [1, 2, 3]
+
+
+class _RandomStart(gym.Env[int, int]):
+    """One-step episodes from a start in {0, 1, 2} drawn from the env's ``np_random``; the
+    reward is the start's id."""
+
+    def __init__(self) -> None:
+        self.observation_space = spaces.Discrete(3)
+        self.action_space = spaces.Discrete(5)
+        self.s = 0
+
+    def reset(self, *, seed: int | None = None, options: Any = None) -> Any:
+        super().reset(seed=seed)
+        self.s = int(self.np_random.integers(3))
+        return self.s, {}
+
+    def step(self, action: int) -> Any:
+        return self.s, float(self.s), True, False, {}
+
+
+def test_seed_seeds_the_env_once_and_its_action_space() -> None:
+    env = _RandomStart()
+    m = OptionQLearning(env, seed=7)
+    m.learn(10)
+    ref = _RandomStart()
+    starts = [ref.reset(seed=7)[0]] + [ref.reset()[0] for _ in range(9)]
+    assert len(set(starts)) > 1  # (so that seeding every reset would show)
+    assert m.episode_returns == [float(s) for s in starts]
+    space = spaces.Discrete(5)
+    space.seed(7)
+    assert [env.action_space.sample() for _ in range(8)] == [space.sample() for _ in range(8)]
+
+
+def test_learning_in_two_calls_equals_learning_in_one() -> None:
+    one = OptionQLearning(_RandomStart(), exploration_rate=0.5, seed=3).learn(7)
+    two = OptionQLearning(_RandomStart(), exploration_rate=0.5, seed=3).learn(3)
+    two.learn(4, reset_num_timesteps=False)
+    assert two.episode_returns == one.episode_returns
+    np.testing.assert_array_equal(two.q_table, one.q_table)
+
+
+def test_the_hook_replacement_warning_is_not_attributed_to_the_library() -> None:
+    from chain_env import ChainEnv
+
+    from smile_sb3 import Option, OptionSet, OptionsWrapper
+
+    w = OptionsWrapper(ChainEnv(3), OptionSet(2, 3, options=[Option(np.ones(3, int), 2)]),
+                       interrupt=lambda obs, j, k: False)  # fmt: skip
+    with pytest.warns(UserWarning, match="replaces the env's interrupt hook") as rec:
+        OptionQLearning(w, interrupt=True)
+    # stacklevel: the caller's line (here this file; under mutmut a frame of its trampoline)
+    assert Path(rec[0].filename).parent.name != "smile_sb3"
+
+
+# --- save / load -----------------------------------------------------------------------------
+def test_the_saved_file_is_canonical_sorted_json_fixed_dates_deflated(tmp_path: Any) -> None:
+    import json
+    import zipfile
+
+    from chain_env import ChainEnv
+
+    path = OptionQLearning(ChainEnv(3), seed=0).learn(5).save(tmp_path / "m")
+    with zipfile.ZipFile(path) as zf:
+        infos = zf.infolist()
+        data = json.loads(zf.read("data.json"))
+    assert [i.filename for i in infos] == ["data.json", "q_table.npy"]
+    for i in infos:  # no wall-clock time in the file: the zip epoch, as options files have
+        assert i.date_time == (1980, 1, 1, 0, 0, 0) and i.compress_type == zipfile.ZIP_DEFLATED
+    assert list(data) == sorted(data)
+
+
+def test_save_adds_zip_even_where_the_bare_name_exists_and_load_reads_a_bare_name(
+    tmp_path: Any,
+) -> None:
+    from chain_env import ChainEnv
+
+    m = OptionQLearning(ChainEnv(3), seed=0).learn(5)
+    (tmp_path / "m").write_text("not mine")
+    assert m.save(tmp_path / "m") == tmp_path / "m.zip"  # SB3's convention
+    assert (tmp_path / "m").read_text() == "not mine"
+    (tmp_path / "m.zip").rename(tmp_path / "renamed")  # an existing file is read as named
+    back = OptionQLearning.load(tmp_path / "renamed", env=ChainEnv(3))
+    np.testing.assert_array_equal(back.q_table, m.q_table)
+
+
+def test_load_refuses_pickled_arrays_and_oversized_files_naming_the_path(tmp_path: Any) -> None:
+    import io
+    import zipfile
+
+    from chain_env import ChainEnv
+
+    from smile_sb3.options import OptionsFileError
+
+    path = OptionQLearning(ChainEnv(3), seed=0).save(tmp_path / "m")
+    with zipfile.ZipFile(path) as zf:
+        data = zf.read("data.json")
+    buf = io.BytesIO()
+    np.save(buf, np.array([[0.0, 1.0]] * 3, dtype=object), allow_pickle=True)
+    pickled = tmp_path / "pickled.zip"
+    with zipfile.ZipFile(pickled, "w") as zf:
+        zf.writestr("data.json", data)
+        zf.writestr("q_table.npy", buf.getvalue())
+    with pytest.raises(ValueError, match=r"pickled\.zip is not a valid OptionQLearning file"):
+        OptionQLearning.load(pickled, env=ChainEnv(3))
+    big = tmp_path / "big.zip"
+    with zipfile.ZipFile(big, "w") as zf:
+        for i in range(4097):  # more members than any file smile-sb3 writes
+            zf.writestr(f"{i}", b"")
+    with pytest.raises(OptionsFileError, match="^" + re.escape(str(big)) + ": holds 4,097"):
+        OptionQLearning.load(big, env=ChainEnv(3))
+
+
+def test_load_restores_an_integer_box_state_table(tmp_path: Any) -> None:
+    from chain_env import ChainEnv
+
+    m = OptionQLearning(_BoxObs(ChainEnv(4, [0.0, 1.0, 2.0, 3.0])), exploration_rate=1.0, seed=0)
+    m.learn(40)
+    back = OptionQLearning.load(m.save(tmp_path / "m"), env=_BoxObs(ChainEnv(4)))
+    for x in (3, 1, 2, 0):  # not the order of first sight
+        obs = np.array([x])
+        assert back.indexer.index(obs) == m.indexer.index(obs)
+    np.testing.assert_array_equal(back.q_table, m.q_table)
+
+
+# --- masks, batches --------------------------------------------------------------------------
+class _MaskTableEnv(gym.Env[int, int]):
+    """Two states, three actions; a ``mask_table()`` without the ``copy`` argument: action 1
+    is unavailable in state 0, action 2 in state 1."""
+
+    def __init__(self) -> None:
+        self.observation_space = spaces.Discrete(2)
+        self.action_space = spaces.Discrete(3)
+
+    def mask_table(self) -> np.ndarray:
+        return np.array([[True, False, True], [True, True, False]])
+
+    def reset(self, *, seed: int | None = None, options: Any = None) -> Any:
+        super().reset(seed=seed)
+        return 0, {}
+
+    def step(self, action: int) -> Any:
+        return 1, 0.0, True, False, {}
+
+
+def test_a_mask_table_without_the_copy_argument_is_used() -> None:
+    m = OptionQLearning(_MaskTableEnv(), exploration_rate=0.0)
+    m.q_table = np.array([[0.0, 5.0, 1.0], [0.0, 1.0, 5.0]])  # the masked actions look best
+    assert m.greedy_policy().tolist() == [2, 1]
+    assert m.predict(np.array([0, 1]), deterministic=True)[0].tolist() == [2, 1]
+
+
+def test_greedy_policy_takes_masks_of_zeros_and_ones() -> None:
+    m = OptionQLearning(_MaskTableEnv(), exploration_rate=0.0)
+    m.q_table = np.array([[0.0, 5.0, 1.0], [0.0, 1.0, 5.0]])
+    masks = np.array([[0, 1, 1], [1, 0, 0]])
+    assert m.greedy_policy(masks).tolist() == m.greedy_policy(masks.astype(bool)).tolist()
+    assert m.greedy_policy(masks).tolist() == [1, 0]
+    # read as truth values, as predict reads action_masks: any nonzero is available (in an
+    # unvisited state: the lowest available action)
+    m.q_table = np.zeros((2, 3))
+    assert m.greedy_policy(np.array([[0, 1, 2], [1, 0, 1]])).tolist() == [1, 0]
+
+
+def test_predict_explores_for_every_observation_of_a_batch() -> None:
+    m = OptionQLearning(_MaskTableEnv(), exploration_rate=1.0, seed=0)
+    actions, _ = m.predict(np.array([0, 1, 0, 1, 0]))
+    assert actions.shape == (5,)
+    assert all(a != {0: 1, 1: 2}[s] for s, a in zip([0, 1, 0, 1, 0], actions.tolist()))
+
+
+def test_predict_on_a_one_component_tuple_space() -> None:
+    class One(_Grid):
+        def __init__(self) -> None:
+            super().__init__("discrete")
+            self.observation_space = spaces.Tuple((spaces.Discrete(3),))
+
+    m = OptionQLearning(One(), exploration_rate=0.0)
+    m.q_table = np.array([[1.0, 0.0], [0.0, 1.0], [1.0, 0.0]])
+    assert int(m.predict((1,), deterministic=True)[0]) == 1
+    assert m.predict((np.array([0, 1, 2]),), deterministic=True)[0].tolist() == [0, 1, 0]
+
+
+def test_print_log_table_prints_ints_as_sb3_does() -> None:
+    import contextlib
+    import io
+
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        _print_log_table({"time/total_timesteps": 123456, "time/fps": 1.5})
+    assert "| 123456   |" in out.getvalue()  # str(int), not "1.23e+05"
