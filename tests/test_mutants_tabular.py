@@ -905,3 +905,10 @@ def test_print_log_table_prints_ints_as_sb3_does() -> None:
     with contextlib.redirect_stdout(out):
         _print_log_table({"time/total_timesteps": 123456, "time/fps": 1.5})
     assert "| 123456   |" in out.getvalue()  # str(int), not "1.23e+05"
+
+
+def test_predict_returns_int64_actions_even_for_an_empty_batch() -> None:
+    m = OptionQLearning(_MaskTableEnv(), exploration_rate=0.0)
+    actions, _ = m.predict(np.zeros(0, dtype=np.int64))
+    assert actions.shape == (0,) and actions.dtype == np.int64
+    assert m.predict(np.array([0, 1]))[0].dtype == np.int64
