@@ -670,3 +670,30 @@ def test_acquisition_env_layers_read_the_settings() -> None:
 
     assert make_acquisition_env(growing(3), seed=0).visit_counts.shape == (50,)
     assert make_acquisition_env(growing(60), seed=0).visit_counts.shape == (61,)
+
+
+def test_acquisition_env_offers_the_tasks_options() -> None:
+    env = _chain(3)
+    opts = OptionSet.for_env(env, [Option([1, 1, 0], subgoal=2, n_actions=2)])
+    acq = make_acquisition_env(SkillTask.for_env(env, 1, options=opts), seed=0)
+    assert acq.options_wrapper.options is opts and acq.env.action_space.n == 3
+    acq.env.reset(seed=0)
+    # the option runs right toward its subgoal 2 and is stopped on arrival at the skill's 1
+    obs, *_, info = acq.env.step(2)
+    assert int(obs) == 1 and info["option"] == 0 and info["reward_intrinsic"] == 1.0
+
+
+def test_network_option_weights_load_with_weights_only(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The module's promise, explicit whatever torch's default (False before torch 2.6, which
+    pyproject allows)."""
+    seen: list[dict[str, Any]] = []
+    real = th.load
+
+    def load(*args: Any, **kwargs: Any) -> Any:
+        seen.append(kwargs)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(th, "load", load)
+    option = NetworkOption(_policy([0.0, 1.0]), subgoal=1)
+    NetworkOption._from_payload(*option._payload())
+    assert [k.get("weights_only") for k in seen] == [True]
