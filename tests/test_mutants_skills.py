@@ -88,7 +88,7 @@ def test_tabular_learner_flags_are_checked_with_messages_and_kept() -> None:
         ValueError, match=r"^tie_break must be one of \['random', 'primitives', 'first'\], got 'x'$"
     ):
         TabularSkillLearner(tie_break="x")
-    learner = TabularSkillLearner(interrupt=np.bool_(True), intra_option=True, tie_break="first")
+    learner = TabularSkillLearner(np.bool_(True), True, "first")  # type: ignore[arg-type]
     assert learner.interrupt is True and learner.intra_option is True
     assert not learner.is_paper_learner
     assert repr(learner) == (
@@ -149,7 +149,7 @@ def test_tabular_skill_by_hand_q_policy_and_steps(monkeypatch: pytest.MonkeyPatc
                  option_termination="learned")  # fmt: skip
     skill = TabularSkillLearner(tie_break="first").acquire(task, seed=0)
     (model,) = spy.models
-    np.testing.assert_allclose(model.q_table, [[0, 0], [0, 0], [0.75, 0], [0.225, 0]])
+    np.testing.assert_allclose(model.q_table, np.array([[0, 0], [0, 0], [0.75, 0], [0.225, 0]]))
     assert skill.option.policy.tolist() == [0, 0, 0, 0]
     # learned termination: beta = 1 where max Q <= 0 (states 0 and the subgoal 1)
     assert skill.option.termination is not None
@@ -236,7 +236,7 @@ def test_a_float32_box_loads_back_without_a_precision_warning() -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         back = space_from_json(space_to_json(box))
-    assert back == box and back.low.dtype == np.float32
+    assert isinstance(back, spaces.Box) and back == box and back.low.dtype == np.float32
 
 
 def test_space_json_errors_name_what_was_given() -> None:
@@ -445,7 +445,7 @@ def test_compiled_acquisition_by_hand_and_its_arguments(monkeypatch: pytest.Monk
         "exploration_rate": 0.0, "gamma": 0.9, "intrinsic_reward": 2.0, "max_option_steps": 7,
         "interrupt": True, "intra_option": True, "tie_break": "first",
     }  # fmt: skip
-    np.testing.assert_allclose(res.q_table, [[0, 0], [0, 0], [1.5, 0], [0.45, 0]])
+    np.testing.assert_allclose(res.q_table, np.array([[0, 0], [0, 0], [1.5, 0], [0.45, 0]]))
     assert skill.engine == "compiled"
     assert skill.option.subgoal == 1 and skill.option.policy.tolist() == [0, 0, 0, 0]
     assert skill.option.termination is not None
@@ -676,7 +676,7 @@ def test_acquisition_env_offers_the_tasks_options() -> None:
     env = _chain(3)
     opts = OptionSet.for_env(env, [Option([1, 1, 0], subgoal=2, n_actions=2)])
     acq = make_acquisition_env(SkillTask.for_env(env, 1, options=opts), seed=0)
-    assert acq.options_wrapper.options is opts and acq.env.action_space.n == 3
+    assert acq.options_wrapper.options is opts and acq.env.action_space == spaces.Discrete(3)
     acq.env.reset(seed=0)
     # the option runs right toward its subgoal 2 and is stopped on arrival at the skill's 1
     obs, *_, info = acq.env.step(2)
