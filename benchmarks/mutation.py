@@ -174,11 +174,18 @@ MODULES: dict[str, Module] = {
             *NO_MUTANT_DOCTESTS,
             *_deselect(
                 "tests/test_options_envs.py::test_smdp_dqn_trains_over_options",
-                # a whole SMILe development on MiniGrid twice (60 s; every MiniGridState
-                # function reaches it, so each survivor there cost 80 s); the wrapper's own
-                # determinism is test_same_seed_same_result's. Deselecting a test can only
-                # lower the kill rate
+                # whole programs on MiniGrid (a SMILe development, the CLI's develop / train, a
+                # fresh interpreter, a rendered figure): 3-10 s each under load and reached by
+                # every MiniGridState function, so each survivor there cost over a minute; what
+                # the wrapper does in them is tested directly (test_minigrid.py,
+                # test_mutants_wrappers.py). Deselecting a test can only lower the kill rate
                 "tests/test_minigrid.py::test_smile_same_seed_same_options_and_skip_obs_is_invisible",
+                "tests/test_minigrid.py::test_smile_entry_point_and_interest_layout",
+                "tests/test_minigrid.py::test_package_imports_without_minigrid",
+                "tests/test_minigrid.py::test_plot_states_on_minigrid_rendering",
+                "tests/test_minigrid.py::test_cli_develop_says_it_wrapped",
+                "tests/test_minigrid.py::test_cli_train_with_options",
+                "tests/test_one_hot.py::test_smdp_dqn_on_tuple_observations_names_the_wrapper",
             ),
         ],
     ),
