@@ -463,7 +463,10 @@ def main(argv: list[str] | None = None) -> None:
             seconds = run_mutmut(key, work, args.jobs)
             entry = collect(key, work, equivalent.get(key, {}))
             entry["seconds"] = seconds
-            results["modules"][key] = entry
+            # another run (of other modules) may have written the file since this one read it:
+            # merge into what is there now, so neither run's entries are lost
+            latest = json.loads(target.read_text())["modules"] if target.exists() else {}
+            results["modules"] = {**latest, key: entry}
             results["total_seconds"] = sum(e["seconds"] for e in results["modules"].values())
             target.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
             print(
