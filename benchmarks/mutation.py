@@ -174,6 +174,18 @@ MODULES: dict[str, Module] = {
             *NO_MUTANT_DOCTESTS,
             *_deselect(
                 "tests/test_options_envs.py::test_smdp_dqn_trains_over_options",
+                # whole programs on MiniGrid (a SMILe development, the CLI's develop / train, a
+                # fresh interpreter, a rendered figure): 3-10 s each under load and reached by
+                # every MiniGridState function, so each survivor there cost over a minute; what
+                # the wrapper does in them is tested directly (test_minigrid.py,
+                # test_mutants_wrappers.py). Deselecting a test can only lower the kill rate
+                "tests/test_minigrid.py::test_smile_same_seed_same_options_and_skip_obs_is_invisible",
+                "tests/test_minigrid.py::test_smile_entry_point_and_interest_layout",
+                "tests/test_minigrid.py::test_package_imports_without_minigrid",
+                "tests/test_minigrid.py::test_plot_states_on_minigrid_rendering",
+                "tests/test_minigrid.py::test_cli_develop_says_it_wrapped",
+                "tests/test_minigrid.py::test_cli_train_with_options",
+                "tests/test_one_hot.py::test_smdp_dqn_on_tuple_observations_names_the_wrapper",
             ),
         ],
     ),
@@ -451,7 +463,10 @@ def main(argv: list[str] | None = None) -> None:
             seconds = run_mutmut(key, work, args.jobs)
             entry = collect(key, work, equivalent.get(key, {}))
             entry["seconds"] = seconds
-            results["modules"][key] = entry
+            # another run (of other modules) may have written the file since this one read it:
+            # merge into what is there now, so neither run's entries are lost
+            latest = json.loads(target.read_text())["modules"] if target.exists() else {}
+            results["modules"] = {**latest, key: entry}
             results["total_seconds"] = sum(e["seconds"] for e in results["modules"].values())
             target.write_text(json.dumps(results, indent=1, sort_keys=True) + "\n")
             print(
