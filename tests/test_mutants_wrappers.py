@@ -150,6 +150,7 @@ def test_a_growing_table_is_loaded_from_the_options_and_masks_come_from_the_opti
     assert w.state == 2 and w.action_masks().tolist() == [True, True, True, False]
     w.step(1)  # [2]: state 1, the subgoal (not in the initiation set)
     assert w.state == 1 and w.action_masks().tolist() == [True, True, False, True]
+    assert w.action_masks().dtype == bool  # "bool array of shape (n_actions,)"
     w.step(1)  # [3]: a new state 3, beyond the option's table
     assert w.state == 3 and w.action_masks().tolist() == [True, True, False, False]
     _, _, _, _, info = w.step(0)  # back to [2]
@@ -659,7 +660,9 @@ def test_one_hot_uses_the_given_indexer_and_records_no_arguments() -> None:
 
 
 # --- MiniGridState ---------------------------------------------------------------------------
-minigrid = pytest.importorskip("minigrid")  # an optional extra: the tests above run without it
+# minigrid is an optional extra (in the dev extra): without it this whole file is skipped, as
+# test_minigrid.py is
+minigrid = pytest.importorskip("minigrid")
 
 from minigrid.core.grid import Grid  # noqa: E402
 from minigrid.core.mission import MissionSpace  # noqa: E402
