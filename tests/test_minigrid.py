@@ -41,7 +41,11 @@ from smile_sb3.wrappers.minigrid import make_minigrid, plot_minigrid_states  # n
 
 
 class Tiny(MiniGridEnv):
-    def __init__(self, **kwargs: Any) -> None:
+    """A 7x4 world: the agent facing right, a yellow key, a yellow door (locked unless
+    ``door_locked=False``), the goal, a red box holding a blue ball."""
+
+    def __init__(self, door_locked: bool = True, **kwargs: Any) -> None:
+        self.door_locked = door_locked
         kwargs.setdefault("max_steps", 100)
         super().__init__(
             mission_space=MissionSpace(mission_func=lambda: "tiny"), width=7, height=4, **kwargs
@@ -53,7 +57,7 @@ class Tiny(MiniGridEnv):
         self.grid.set(4, 2, minigrid.core.world_object.Wall())
         self.grid.set(5, 2, minigrid.core.world_object.Wall())
         self.put_obj(Key("yellow"), 2, 1)
-        self.put_obj(Door("yellow", is_locked=True), 4, 1)
+        self.put_obj(Door("yellow", is_locked=self.door_locked), 4, 1)
         self.put_obj(Goal(), 5, 1)
         self.put_obj(Box("red", contains=Ball("blue")), 3, 2)
         self.agent_pos, self.agent_dir = (1, 1), 0

@@ -666,8 +666,9 @@ minigrid = pytest.importorskip("minigrid")
 
 from minigrid.core.grid import Grid  # noqa: E402
 from minigrid.core.mission import MissionSpace  # noqa: E402
-from minigrid.core.world_object import Ball, Box, Door, Goal, Key, Wall  # noqa: E402
+from minigrid.core.world_object import Ball, Box, Door, Key, Wall  # noqa: E402
 from minigrid.minigrid_env import MiniGridEnv  # noqa: E402
+from test_minigrid import Tiny, tiny  # noqa: E402  (its 7x4 world: key, locked door, goal, box)
 
 from smile_sb3.wrappers import MiniGridState  # noqa: E402
 from smile_sb3.wrappers.minigrid import (  # noqa: E402
@@ -676,37 +677,6 @@ from smile_sb3.wrappers.minigrid import (  # noqa: E402
     make_minigrid,
     plot_minigrid_states,
 )
-
-
-class Tiny(MiniGridEnv):
-    """tests/test_minigrid.py's 7x4 world (A agent facing right, K yellow key, D locked yellow
-    door, G goal, B red box holding a blue ball)::
-
-    x: 0 1 2 3 4 5 6
-    y0 W W W W W W W
-    y1 W A K . D G W
-    y2 W . . B W W W
-    y3 W W W W W W W
-    """
-
-    def __init__(self, door_locked: bool = True, **kwargs: Any) -> None:
-        self.door_locked = door_locked
-        kwargs.setdefault("max_steps", 100)
-        super().__init__(
-            mission_space=MissionSpace(mission_func=lambda: "tiny"), width=7, height=4, **kwargs
-        )
-
-    def _gen_grid(self, width: int, height: int) -> None:
-        self.grid = Grid(width, height)
-        self.grid.wall_rect(0, 0, width, height)
-        self.grid.set(4, 2, Wall())
-        self.grid.set(5, 2, Wall())
-        self.put_obj(Key("yellow"), 2, 1)
-        self.put_obj(Door("yellow", is_locked=self.door_locked), 4, 1)
-        self.put_obj(Goal(), 5, 1)
-        self.put_obj(Box("red", contains=Ball("blue")), 3, 2)
-        self.agent_pos, self.agent_dir = (1, 1), 0
-        self.mission = "tiny"
 
 
 class Open3(MiniGridEnv):
@@ -723,10 +693,6 @@ class Open3(MiniGridEnv):
         self.put_obj(Ball("blue"), 2, 2)
         self.agent_pos, self.agent_dir = (0, 0), 1
         self.mission = "open"
-
-
-def tiny(**kwargs: Any) -> MiniGridState:
-    return MiniGridState(Tiny(), **kwargs)
 
 
 L, R, F, PICK, TOGGLE = 0, 1, 2, 3, 4  # Tiny's actions with actions="auto"
