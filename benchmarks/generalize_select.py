@@ -17,6 +17,16 @@ the criterion, the choice) and prints a markdown table::
     python benchmarks/generalize_select.py --generalize runs/generalize \\
         learned=runs/sel_learned reaching=runs/sel_reaching ... \\
         --out benchmarks/results/generalize_selection
+
+Later variants join earlier ones without re-running them: ``--generalize`` may be the committed
+``benchmarks/results/generalize`` (its results.json holds the per-map SMILe ratios and
+Q-learning's mean and max, which the pairing check then compares), and ``--previous`` an
+earlier output of this script, whose variants are carried over unchanged::
+
+    python benchmarks/generalize_select.py --generalize benchmarks/results/generalize \\
+        --previous benchmarks/results/generalize_selection/results.json \\
+        "learned + smile_betweenness=runs/sel_learned_sb" \\
+        --out benchmarks/results/generalize_selection
 """
 
 from __future__ import annotations
@@ -29,6 +39,7 @@ from typing import Any
 import numpy as np
 
 LEARNER = "recommended"
+Q = "q_learning"
 
 
 def _ratios(res: dict[str, Any], maps: list[str]) -> dict[str, dict[str, float]]:
@@ -39,23 +50,52 @@ def _ratios(res: dict[str, Any], maps: list[str]) -> dict[str, dict[str, float]]
     return out
 
 
+def _q(res: dict[str, Any], m: str) -> tuple[float, float]:
+    """Q-learning's mean and max cost on map ``m`` of a compare run (they pair the variants)."""
+    q = res["four_room"][m][LEARNER]["summary"]["q_learning"]
+    return float(q["mean"]), float(q["max"])
+
+
+def _reference(folder: Path, maps: list[str]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The SMILe ratios and Q-learning's (mean, max) per selection map of a generalize run:
+    from its ``compare/results.json`` if the run folder is here, else from its results.json."""
+    full = folder / "compare" / "results.json"
+    if full.exists():
+        ref = json.loads(full.read_text())
+        return _ratios(ref, maps), {m: _q(ref, m) for m in maps}
+    recs = {r["map"]: r for r in json.loads((folder / "results.json").read_text())["maps"]}
+    ratios = {
+        m: {k: float(recs[m]["rules"]["smile"][k]) for k in ("ratio_mean", "ratio_max")}
+        for m in maps
+    }
+    return ratios, {m: (float(recs[m][Q]["mean"]), float(recs[m][Q]["max"])) for m in maps}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--generalize", type=Path, required=True, help="the generalize run's --out")
-    ap.add_argument("variants", nargs="+", help="NAME=FOLDER of each compare run")
+    ap.add_argument("--previous", type=Path, help="an earlier results.json of this script")
+    ap.add_argument("variants", nargs="*", help="NAME=FOLDER of each compare run")
     ap.add_argument("--out", type=Path, required=True)
     args = ap.parse_args()
     gen = json.loads((args.generalize / "results.json").read_text())
-    ref = json.loads((args.generalize / "compare" / "results.json").read_text())
     maps = [r["map"] for r in gen["maps"] if r["set"] == "selection"]
-    q_ref = {m: ref["four_room"][m][LEARNER]["totals"]["q_learning"] for m in maps}
-    runs: dict[str, Any] = {"subgoal (compare's)": {"kwargs": {}, "maps": _ratios(ref, maps)}}
+    ref_ratios, q_ref = _reference(args.generalize, maps)
+    runs: dict[str, Any] = {"subgoal (compare's)": {"kwargs": {}, "maps": ref_ratios}}
+    if args.previous is not None:
+        old = json.loads(args.previous.read_text())
+        if old["selection_maps"] != maps:
+            raise SystemExit(f"{args.previous}: other selection maps than {args.generalize}")
+        for name, v in old["variants"].items():
+            runs[name] = {"kwargs": v["kwargs"], "maps": v["maps"]}
     for item in args.variants:
         name, _, folder = item.partition("=")
+        if not name or not folder or name in runs:
+            raise SystemExit(f"variants must be distinct NAME=FOLDER items, got {item!r}")
         res = json.loads((Path(folder) / "results.json").read_text())
         for m in maps:
-            if res["four_room"][m][LEARNER]["totals"]["q_learning"] != q_ref[m]:
-                raise SystemExit(f"{folder}: Q-learning's totals on {m} differ: not paired")
+            if _q(res, m) != q_ref[m]:
+                raise SystemExit(f"{folder}: Q-learning's mean / max on {m} differ: not paired")
         runs[name] = {"kwargs": res["config"]["four_room_kwargs"], "maps": _ratios(res, maps)}
     families = list(dict.fromkeys(m.split(":")[0] for m in maps))  # in map order
     for v in runs.values():

@@ -541,6 +541,7 @@ def sweep_learner_range(res: dict[str, Any], learner: str) -> str:
 # --- subgoal rules head to head ------------------------------------------------------------------
 _RULES = {
     "smile": "SMILe (Eq. 1-2)",
+    "smile_betweenness": "SMILe x betweenness",
     "betweenness": "Betweenness",
     "eigenoptions": "Eigenoptions",
     "covering": "Covering options",

@@ -222,7 +222,8 @@ class SMILe:
         interest_gamma: gamma of Eq. 2, in ``[0, 1)``.
         local_interest: ``"smile"`` (Eq. 1), ``"entropy"``, ``"controllability"``, or a callable.
         subgoal_rule: how the motivating phase chooses the subgoal: ``"smile"`` (the paper:
-            Eq. 1-2 with ``local_interest``), ``"betweenness"``, ``"eigenoptions"``,
+            Eq. 1-2 with ``local_interest``), ``"smile_betweenness"`` (Eq. 1-2 weighted by
+            betweenness centrality, beyond the paper), ``"betweenness"``, ``"eigenoptions"``,
             ``"covering"``, ``"random"``, ``"hallways"`` (a Four-Room oracle), or a callable
             ``(DiscoveryContext) -> RuleResult``; see :mod:`smile_sb3.discovery`.
         min_visits: a state is a subgoal candidate if it was left at least this often while

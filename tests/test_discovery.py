@@ -65,6 +65,47 @@ def test_betweenness_picks_the_middle_of_the_barbell_path() -> None:
     assert get_subgoal_rule("betweenness")(_ctx(BARBELL, known=(6,))).subgoal == 5
 
 
+def _given_rho(rho: list[float]):  # type: ignore[no-untyped-def]
+    """A local interest measure that returns ``rho`` (with gamma = 0, Eq. 2 gives I = rho)."""
+    return lambda P, **kw: np.array(rho)
+
+
+def test_smile_betweenness_multiplies_the_two_scaled_scores_by_hand() -> None:
+    # line 0 - 1 - 2 - 3 - 4: betweenness (normalised by (n-1)(n-2) = 12) is 6/12, 8/12, 6/12
+    # at 1, 2, 3 and 0 at the ends; scaled by its max: [0, .75, 1, .75, 0]. With gamma = 0,
+    # I = rho = [1, .8, .1, 0, 0], scaled min-max: the same. Product: [0, .6, .1, 0, 0].
+    ctx = _ctx(_line(5), gamma=0.0, local_interest=_given_rho([1.0, 0.8, 0.1, 0.0, 0.0]))
+    r = get_subgoal_rule("smile_betweenness")(ctx)
+    assert r.scores is not None
+    np.testing.assert_allclose(r.scores, [0.0, 0.6, 0.1, 0.0, 0.0], atol=1e-12)
+    assert r.subgoal == 1  # the product's argmax: neither rule alone picks it
+    assert get_subgoal_rule("smile")(ctx).subgoal == 0
+    assert get_subgoal_rule("betweenness")(ctx).subgoal == 2
+    np.testing.assert_allclose(r.local_interest, [1.0, 0.8, 0.1, 0.0, 0.0])  # type: ignore[arg-type]
+    # a known subgoal is neither chosen nor in the min / max: without 1, the scaled interest
+    # over {0, 2, 3, 4} is still [1, ., .1, 0, 0] and the betweenness max 8/12 is at 2
+    r2 = get_subgoal_rule("smile_betweenness")(_ctx(_line(5), known=(1,), **_kw(ctx)))
+    assert r2.subgoal == 2 and np.isnan(r2.scores[1])  # type: ignore[index]
+
+
+def _kw(ctx: DiscoveryContext) -> dict[str, object]:
+    return {"gamma": ctx.gamma, "local_interest": ctx.local_interest}
+
+
+def test_smile_betweenness_keeps_smiles_flatness_rule() -> None:
+    # a flat I means "babble again" for the SMILe rule, and for its betweenness weighting too
+    flat = _ctx(_line(5), gamma=0.0, min_prominence=0.01, local_interest=_given_rho([0.5] * 5))
+    assert get_subgoal_rule("smile")(flat).subgoal is None
+    r = get_subgoal_rule("smile_betweenness")(flat)
+    assert r.subgoal is None and r.choice.reason == "flat"
+
+
+def test_smile_betweenness_falls_back_to_interest_where_betweenness_is_zero() -> None:
+    # 0 <-> 1 only: no state lies between two others, b = 0 everywhere: the factor is 1
+    ctx = _ctx(_line(2), gamma=0.0, local_interest=_given_rho([0.2, 0.7]))
+    assert get_subgoal_rule("smile_betweenness")(ctx).subgoal == 1
+
+
 def test_fiedler_extremes_lie_in_the_two_cliques() -> None:
     f, states = fiedler_vector(BARBELL)
     assert states.tolist() == list(range(13))

@@ -11,6 +11,8 @@ difference between them::
 Built-in rules (:data:`SUBGOAL_RULES`):
 
 - ``"smile"``: Eq. 1 (local interest) propagated by Eq. 2 (Bonarini, Lazaric & Restelli 2006).
+- ``"smile_betweenness"``: SMILe's Eq. 1-2 interest times betweenness centrality (both scaled
+  to [0, 1] over the eligible states): a mechanism beyond the paper (issue 21).
 - ``"betweenness"``: the state of highest betweenness centrality on the transition graph
   (Simsek & Barto 2008), computed by networkx.
 - ``"eigenoptions"``: the extremes of the eigenvectors of the normalized graph Laplacian of the
@@ -65,6 +67,7 @@ __all__ = [
     "laplacian_eigenvectors",
     "random_rule",
     "register_subgoal_rule",
+    "smile_betweenness_rule",
     "smile_rule",
 ]
 
@@ -353,6 +356,51 @@ def smile_rule(ctx: DiscoveryContext) -> RuleResult:
     return RuleResult(choice, interest, rho)
 
 
+def smile_betweenness_rule(ctx: DiscoveryContext) -> RuleResult:
+    """SMILe's interest weighted by betweenness (an option beyond the paper, issue 21).
+
+    Eq. 1-2 as in :func:`smile_rule`, and the same flatness test (a flat ``I`` still means
+    "babble again"); but the subgoal is the eligible state of highest
+    ``score = (I - min I) / (max I - min I) * b / max b``, the min and max taken over the
+    eligible states and ``b`` the betweenness centrality of :func:`betweenness_scores`: a state
+    must be both interesting and on many shortest paths of the decision-level graph. Where every
+    eligible state has the same ``I`` (or ``b`` is zero on all of them) the missing factor is 1.
+    Ties go to the lowest position.
+
+    Example:
+        >>> import numpy as np, scipy.sparse as sp
+        >>> # a line 0 - 1 - 2 - 3: the middle states carry the shortest paths
+        >>> P = sp.csr_matrix(np.array([[0, 1, 0, 0], [.5, 0, .5, 0], [0, .5, 0, .5],
+        ...                             [0, 0, 1, 0]], dtype=float))
+        >>> ctx = DiscoveryContext(P=P, counts=np.full(4, 9), candidates=np.ones(4, bool))
+        >>> get_subgoal_rule("smile_betweenness")(ctx).subgoal in (1, 2)
+        True
+    """
+    base = smile_rule(ctx)
+    if base.subgoal is None:
+        return base
+    ok = _eligible(ctx)
+    interest = np.asarray(base.scores, dtype=np.float64)
+    between = betweenness_scores(ctx.P, ctx.rng)
+    score = _unit(interest, ok, shift=True) * _unit(between, ok, shift=False)
+    score = np.where(ok, score, np.nan)
+    best = int(np.argmax(np.where(ok, score, -np.inf)))  # ties: the lowest position
+    return RuleResult(
+        SubgoalChoice(best, base.choice.prominence, "argmax"), score, base.local_interest
+    )
+
+
+def _unit(values: np.ndarray, ok: np.ndarray, shift: bool) -> np.ndarray:
+    """``values`` scaled to [0, 1] over the positions ``ok`` (min-max, or by the max when
+    ``shift`` is false); ones where it is constant (or zero) there."""
+    v = values[ok]
+    lo = float(v.min()) if shift else 0.0
+    span = float(v.max()) - lo
+    if span <= 0.0:
+        return np.ones_like(values)
+    return (values - lo) / span
+
+
 def betweenness_rule(ctx: DiscoveryContext) -> RuleResult:
     """The eligible state of highest betweenness centrality (Simsek & Barto 2008)."""
     scores = betweenness_scores(ctx.P, ctx.rng)
@@ -433,6 +481,7 @@ def hallways_rule(ctx: DiscoveryContext) -> RuleResult:
 
 SUBGOAL_RULES: dict[str, SubgoalRule] = {
     "smile": smile_rule,
+    "smile_betweenness": smile_betweenness_rule,
     "betweenness": betweenness_rule,
     "eigenoptions": eigenoptions_rule,
     "covering": covering_rule,

@@ -102,6 +102,7 @@ the paper's SMDP Q-learning with random ties."""
 
 _RULE_LABELS = {
     "smile": "SMILe (Eq. 1-2)",
+    "smile_betweenness": "SMILe x betweenness",
     "betweenness": "Betweenness (Simsek & Barto 2008)",
     "eigenoptions": "Eigenoptions (Machado et al. 2017)",
     "covering": "Covering options (Jinnai et al. 2019)",
