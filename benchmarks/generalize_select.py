@@ -25,7 +25,7 @@ earlier output of this script, whose variants are carried over unchanged::
 
     python benchmarks/generalize_select.py --generalize benchmarks/results/generalize \\
         --previous benchmarks/results/generalize_selection/results.json \\
-        "learned + smile_betweenness=runs/sel_learned_sb" \\
+        --rule smile_betweenness "learned + smile_betweenness=runs/sel_learned_sb" \\
         --out benchmarks/results/generalize_selection
 """
 
@@ -42,10 +42,12 @@ LEARNER = "recommended"
 Q = "q_learning"
 
 
-def _ratios(res: dict[str, Any], maps: list[str]) -> dict[str, dict[str, float]]:
+def _ratios(
+    res: dict[str, Any], maps: list[str], rule: str = "smile"
+) -> dict[str, dict[str, float]]:
     out = {}
     for m in maps:
-        s = res["four_room"][m][LEARNER]["summary"]["smile"]
+        s = res["four_room"][m][LEARNER]["summary"][rule]
         out[m] = {"ratio_mean": float(s["ratio_mean"]), "ratio_max": float(s["ratio_max"])}
     return out
 
@@ -76,18 +78,23 @@ def main() -> None:
     ap.add_argument("--generalize", type=Path, required=True, help="the generalize run's --out")
     ap.add_argument("--previous", type=Path, help="an earlier results.json of this script")
     ap.add_argument("variants", nargs="*", help="NAME=FOLDER of each compare run")
+    ap.add_argument(
+        "--rule", default="smile", help="the compare column the variants' SMILe is (--rules)"
+    )
     ap.add_argument("--out", type=Path, required=True)
     args = ap.parse_args()
     gen = json.loads((args.generalize / "results.json").read_text())
     maps = [r["map"] for r in gen["maps"] if r["set"] == "selection"]
     ref_ratios, q_ref = _reference(args.generalize, maps)
-    runs: dict[str, Any] = {"subgoal (compare's)": {"kwargs": {}, "maps": ref_ratios}}
+    runs: dict[str, Any] = {
+        "subgoal (compare's)": {"rule": "smile", "kwargs": {}, "maps": ref_ratios}
+    }
     if args.previous is not None:
         old = json.loads(args.previous.read_text())
         if old["selection_maps"] != maps:
             raise SystemExit(f"{args.previous}: other selection maps than {args.generalize}")
         for name, v in old["variants"].items():
-            runs[name] = {"kwargs": v["kwargs"], "maps": v["maps"]}
+            runs[name] = {"rule": v.get("rule", "smile"), "kwargs": v["kwargs"], "maps": v["maps"]}
     for item in args.variants:
         name, _, folder = item.partition("=")
         if not name or not folder or name in runs:
@@ -96,7 +103,11 @@ def main() -> None:
         for m in maps:
             if _q(res, m) != q_ref[m]:
                 raise SystemExit(f"{folder}: Q-learning's mean / max on {m} differ: not paired")
-        runs[name] = {"kwargs": res["config"]["four_room_kwargs"], "maps": _ratios(res, maps)}
+        runs[name] = {
+            "rule": args.rule,
+            "kwargs": res["config"]["four_room_kwargs"],
+            "maps": _ratios(res, maps, args.rule),
+        }
     families = list(dict.fromkeys(m.split(":")[0] for m in maps))  # in map order
     for v in runs.values():
         v["families"] = {

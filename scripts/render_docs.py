@@ -964,8 +964,9 @@ def generalize_selection(res: dict[str, Any]) -> str:
             for f in families
         ]
         kw = json.dumps(v["kwargs"]) if v["kwargs"] else "—"
-        rows.append([f"{name}{mark}", f"`{kw}`", *cells, f"**{v['criterion']:.3f}**"])
-    header = ["variant", "--four-room-kwargs", *families, "criterion: mean over maps"]
+        rule = v.get("rule", "smile")
+        rows.append([f"{name}{mark}", rule, f"`{kw}`", *cells, f"**{v['criterion']:.3f}**"])
+    header = ["variant", "--rules", "--four-room-kwargs", *families, "criterion: mean over maps"]
     return _table(header, rows)
 
 

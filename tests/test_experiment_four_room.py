@@ -141,6 +141,9 @@ def test_bad_arguments_are_one_line_errors(tmp_path: Path, capsys) -> None:
         FourRoomConfig(goal_set="far").validate()
     with pytest.raises(ValueError, match="gamma"):
         FourRoomConfig(gamma=1.0).validate()
+    # a rule through smile_kwargs would silently replace every rule of a compare run
+    with pytest.raises(ValueError, match="smile_kwargs must not set subgoal_rule.*--rules"):
+        FourRoomConfig(smile_kwargs={"subgoal_rule": "betweenness"}).validate()
     assert main(["reproduce", "four-room", "--step-cap", "-1", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("smile-sb3: error:") and "step_cap" in err and "\n" not in err

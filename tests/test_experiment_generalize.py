@@ -43,6 +43,7 @@ def test_the_command_writes_both_files(tmp_path: Path, capsys: pytest.CaptureFix
     assert r["break_even_tasks"] == gz.break_even(r["development_steps"], r["steps_saved_per_task"])
     assert r["development_steps"] > 0
     assert set(res["verdicts"]) == {"rooms", "maze", "open"}
+    assert "verdicts_by_rule" not in res  # no SMILe variant run: the results keep their shape
     assert set(res["families"]["open"]) == {"selection", "evaluation"}
     assert res["config"]["maps"]["open:100"] == "evaluation"
     # compare's own outputs, on the same maps, with the same numbers
@@ -158,6 +159,36 @@ def test_verdicts_that_do_not_hold() -> None:
         "vs_random": "does not hold",  # not strictly better: 0.76 == 0.76
     }
     assert set(v["maze"].values()) == {"not measured"}
+
+
+def test_verdicts_of_a_smile_variant_judge_its_column() -> None:
+    fam = {
+        "open": {
+            "evaluation": {
+                "smile": {"ratio_mean": 0.9, "ratio_max": 1.2, "ratio_max_ci": [1.0, 1.4]},
+                "smile_betweenness": {
+                    "ratio_mean": 0.7, "ratio_max": 0.8, "ratio_max_ci": [0.7, 0.95]
+                },
+                "betweenness": {"ratio_mean": 0.72},
+                "random": {"ratio_mean": 0.9},
+            }
+        }
+    }  # fmt: skip
+    assert set(gz.verdicts(fam)["open"].values()) == {"does not hold"}  # 0.9 == random's
+    assert set(gz.verdicts(fam, smile="smile_betweenness")["open"].values()) == {"holds"}
+    assert gz.smile_variants(["smile", "random", "smile_betweenness"]) == ["smile_betweenness"]
+
+
+def test_a_run_with_a_smile_variant_judges_it_too(tmp_path: Path) -> None:
+    out = tmp_path / "gen"
+    rules = ["--rules", "smile,smile_betweenness,betweenness,random"]
+    assert main(["reproduce", "generalize", *TINY, *rules, "--out", str(out)]) == 0
+    res = json.loads((out / "results.json").read_text())
+    assert list(res["verdicts_by_rule"]) == ["smile_betweenness"]
+    assert res["verdicts_by_rule"]["smile_betweenness"] == gz.verdicts(
+        res["families"], smile="smile_betweenness"
+    )
+    assert "### The goals for smile_betweenness" in (out / "table.md").read_text()
 
 
 def test_break_even_by_hand() -> None:

@@ -39,14 +39,17 @@ def _generalize(root: Path, smile: dict[str, float], q: float = 100.0) -> Path:
     return folder
 
 
-def _compare(root: Path, name: str, smile: dict[str, float], kwargs: Any, q: float = 100.0) -> Path:
+def _compare(
+    root: Path, name: str, smile: dict[str, float], kwargs: Any, q: float = 100.0,
+    rule: str = "smile",
+) -> Path:  # fmt: skip
     folder = root / name
     folder.mkdir()
     four_room = {
         m: {
             "recommended": {
                 "summary": {
-                    "smile": {"ratio_mean": smile[m], "ratio_max": 0.5},
+                    rule: {"ratio_mean": smile[m], "ratio_max": 0.5},
                     "q_learning": {"mean": q, "max": 2 * q},
                 }
             }
@@ -84,11 +87,15 @@ def test_previous_variants_are_carried_over_and_compete(tmp_path: Path) -> None:
     a = _compare(tmp_path, "a", {"rooms:0": 0.9, "maze:0": 1.1, "maze:1": 0.7}, {"x": 1})
     first = tmp_path / "first"
     assert _main("--generalize", str(gen), f"A={a}", "--out", str(first)).returncode == 0
-    b = _compare(tmp_path, "b", {"rooms:0": 0.6, "maze:0": 0.9, "maze:1": 0.6}, {"y": 2})
+    # a later variant may be another compare column (--rules smile_betweenness): --rule
+    b = _compare(
+        tmp_path, "b", {"rooms:0": 0.6, "maze:0": 0.9, "maze:1": 0.6}, {"y": 2},
+        rule="smile_betweenness",
+    )  # fmt: skip
     second = tmp_path / "second"
     p = _main(
         "--generalize", str(gen), "--previous", str(first / "results.json"), f"B={b}",
-        "--out", str(second),
+        "--rule", "smile_betweenness", "--out", str(second),
     )  # fmt: skip
     assert p.returncode == 0, p.stderr
     res = json.loads((second / "results.json").read_text())
@@ -98,6 +105,7 @@ def test_previous_variants_are_carried_over_and_compete(tmp_path: Path) -> None:
         == json.loads((first / "results.json").read_text())["variants"]["A"]["maps"]
     )
     assert res["chosen"] == "B" and abs(res["variants"]["B"]["criterion"] - 0.7) < 1e-12
+    assert [v["rule"] for v in res["variants"].values()] == ["smile", "smile", "smile_betweenness"]
 
 
 def test_unpaired_runs_and_duplicate_names_are_refused(tmp_path: Path) -> None:

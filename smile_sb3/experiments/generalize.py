@@ -76,6 +76,7 @@ __all__ = [
     "minigrid_maps",
     "parse_seeds",
     "run",
+    "smile_variants",
     "verdicts",
 ]
 
@@ -353,8 +354,9 @@ def aggregate(records: Sequence[Mapping[str, Any]], seed: int) -> dict[str, Any]
     return out
 
 
-def verdicts(families: Mapping[str, Any]) -> dict[str, dict[str, str]]:
-    """The issue's goals per family on its evaluation maps (from :func:`aggregate`):
+def verdicts(families: Mapping[str, Any], smile: str = "smile") -> dict[str, dict[str, str]]:
+    """The issue's goals per family on its evaluation maps (from :func:`aggregate`), for the
+    SMILe rule ``smile`` (``"smile"``, or a variant such as ``"smile_betweenness"``):
 
     - ``mean``: SMILe / Q-learning mean <= 0.75;
     - ``max``: SMILe / Q-learning max <= 0.9 with the CI's upper end below 1;
@@ -379,7 +381,7 @@ def verdicts(families: Mapping[str, Any]) -> dict[str, dict[str, str]]:
     out: dict[str, dict[str, str]] = {}
     for family, per_set in families.items():
         ev = per_set.get("evaluation", {})
-        s = ev.get("smile")
+        s = ev.get(smile)
         b, r = ev.get("betweenness"), ev.get("random")
         out[family] = {
             "mean": word(None if s is None else s["ratio_mean"] <= 0.75),
@@ -392,6 +394,17 @@ def verdicts(families: Mapping[str, Any]) -> dict[str, dict[str, str]]:
             ),
         }
     return out
+
+
+def smile_variants(rules: Sequence[str]) -> list[str]:
+    """The rules of ``rules`` that are SMILe's interest with a mechanism beyond the paper
+    (``smile_*``, e.g. ``smile_betweenness``): the goals are judged for each of them too.
+
+    Example:
+        >>> smile_variants(["smile", "smile_betweenness", "betweenness"])
+        ['smile_betweenness']
+    """
+    return [r for r in rules if r.startswith("smile_")]
 
 
 # --- report ---------------------------------------------------------------------------------------
@@ -461,6 +474,13 @@ def format_tables(results: Mapping[str, Any]) -> str:
         for family, v in results["verdicts"].items()
     ]
     lines += table(["family", "mean", "max", "vs betweenness", "vs random"], rows)
+    for rule, per_family in results.get("verdicts_by_rule", {}).items():
+        lines += ["", f"### The goals for {rule} (the same goals, its column as SMILe's)", ""]
+        rows = [
+            [family, v["mean"], v["max"], v["vs_betweenness"], v["vs_random"]]
+            for family, v in per_family.items()
+        ]
+        lines += table(["family", "mean", "max", "vs betweenness", "vs random"], rows)
     if results.get("minigrid"):
         lines += _minigrid_tables(results, rules)
     return "\n".join(lines) + "\n"
@@ -538,6 +558,9 @@ def run(cfg: GeneralizeConfig) -> dict[str, Any]:
         "verdicts": verdicts(families),
         "engines": res["engines"],
     }
+    variants = smile_variants(cfg.rule_list())
+    if variants:  # the goals judged for each SMILe variant too (absent from older results)
+        results["verdicts_by_rule"] = {r: verdicts(families, smile=r) for r in variants}
     if cfg.minigrid:  # their own rows: no family, no set, no verdict
         results["minigrid"] = [
             map_record(

@@ -443,6 +443,12 @@ class ProtocolSettings(
             raise ValueError(f"gamma must lie in [0, 1), got {self.gamma}")
         if not isinstance(self.smile_kwargs, dict):
             raise ValueError(f"smile_kwargs must be a dict, got {self.smile_kwargs!r}")
+        if "subgoal_rule" in self.smile_kwargs:  # it would replace every rule of compare's run
+            raise ValueError(
+                f"smile_kwargs must not set subgoal_rule (got "
+                f"{self.smile_kwargs['subgoal_rule']!r}): set the subgoal_rule field (compare and "
+                f"generalize: name the rule in --rules)"
+            )
         world = minigrid_map(self.map)  # ValueError / ImportError on a bad MiniGrid map
         if world is not None:
             self._validate_minigrid()
