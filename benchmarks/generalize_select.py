@@ -40,6 +40,7 @@ import numpy as np
 
 LEARNER = "recommended"
 Q = "q_learning"
+FLAGS = ("skills", "babbling_episodes", "acquisition_episodes", "episodes", "goals", "seeds")
 
 
 def _ratios(
@@ -94,7 +95,10 @@ def main() -> None:
         if old["selection_maps"] != maps:
             raise SystemExit(f"{args.previous}: other selection maps than {args.generalize}")
         for name, v in old["variants"].items():
-            runs[name] = {"rule": v.get("rule", "smile"), "kwargs": v["kwargs"], "maps": v["maps"]}
+            runs[name] = {
+                "rule": v.get("rule", "smile"),
+                **{k: v[k] for k in ("flags", "kwargs", "maps") if k in v},
+            }
     for item in args.variants:
         name, _, folder = item.partition("=")
         if not name or not folder or name in runs:
@@ -103,8 +107,14 @@ def main() -> None:
         for m in maps:
             if _q(res, m) != q_ref[m]:
                 raise SystemExit(f"{folder}: Q-learning's mean / max on {m} differ: not paired")
+        flags = {  # the protocol's own settings a variant changed (--babbling-episodes 25)
+            k: res["config"][k]
+            for k in FLAGS
+            if k in res["config"] and res["config"][k] != gen["config"].get(k)
+        }
         runs[name] = {
             "rule": args.rule,
+            **({"flags": flags} if flags else {}),
             "kwargs": res["config"]["four_room_kwargs"],
             "maps": _ratios(res, maps, args.rule),
         }

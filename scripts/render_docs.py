@@ -915,8 +915,17 @@ def generalize_goals(res: dict[str, Any], run: str) -> str:
         "vs_betweenness": "SMILe <= betweenness (mean)",
         "vs_random": "SMILe < random subgoals (mean)",
     }
-    rows = [[family, *(v.get(k, "—") for k in names)] for family, v in res["verdicts"].items()]
-    return _table(["family", *names.values()], rows)
+    by_rule = {"smile": res["verdicts"], **res.get("verdicts_by_rule", {})}
+    if len(by_rule) == 1:
+        rows = [[family, *(v.get(k, "—") for k in names)] for family, v in res["verdicts"].items()]
+        return _table(["family", *names.values()], rows)
+    rows = [
+        [family, _RULES.get(rule, rule), *(v.get(k, "—") for k in names)]
+        for family in res["verdicts"]
+        for rule, per_family in by_rule.items()
+        for v in (per_family[family],)
+    ]
+    return _table(["family", "SMILe's rule", *names.values()], rows)
 
 
 @renderer("generalize.bill", "{0}/results.json", args=("RUN",))
@@ -952,6 +961,64 @@ def generalize_bill(res: dict[str, Any], run: str) -> str:
     return _table(header, rows)
 
 
+@renderer("generalize.readme", "{0}/results.json", args=("RUN",))
+def generalize_readme(res: dict[str, Any], run: str) -> str:
+    """README: the evaluation maps of a generalization run, per family: each rule / Q mean
+    [95% CI over maps] (max), and the break-even tasks of the first SMILe variant (median over
+    the maps where it saves; ``smile`` where the run has no variant)."""
+    rules = res["config"]["rules"].split(",")
+    variant = next((r for r in rules if r.startswith("smile_")), "smile")
+    even: dict[str, list[float]] = {}
+    for rec in res["maps"]:
+        if rec["set"] == "evaluation":
+            e = rec["rules"][variant]["break_even_tasks"]
+            even.setdefault(rec["family"], []).extend([] if e == "never" else [e])
+    rows = []
+    for family, per_set in res["families"].items():
+        per_rule = per_set["evaluation"]
+        cells = [family, str(per_rule[rules[0]]["maps"])]
+        for rule in rules:
+            a = per_rule[rule]
+            cells.append(
+                f"{_ci(a['ratio_mean'], a['ratio_mean_ci'], '.2f')} ({a['ratio_max']:.2f})"
+            )
+        paying = sorted(even.get(family, []))
+        cells.append(f"{paying[len(paying) // 2]:,.0f}" if paying else "never")
+        rows.append(cells)
+    header = ["family", "maps", *(f"{_RULES.get(r, r)}" for r in rules)]
+    return _table([*header, f"{_RULES.get(variant, variant)}: break-even tasks"], rows)
+
+
+@renderer("playworld.bill", "playworld_budget/results.json", "playworld/results.json")
+def playworld_bill(res: dict[str, Any], pw: dict[str, Any]) -> str:
+    """README: the Playworld's development bill on the evaluation seeds, today's budget and the
+    one chosen on the selection seeds, against the paper's figures."""
+    rows = []
+    for r in res["evaluation"]:
+        budget = {k: r[k] for k in ("babbling_episodes", "acquisition_episodes", "max_skills")}
+        name = "chosen on the selection seeds" if budget == res["chosen"] else "the defaults"
+        lo, hi = r["ratio_with_development_ci95"]
+        rows.append(
+            [
+                f"{r['babbling_episodes']} / {r['acquisition_episodes']} ({name})",
+                f"{r['development_steps']:,.0f}",
+                f"{r['ratio_stage_two_only']:.2f}",
+                f"**{r['ratio_with_development']:.2f}** [{lo:.2f}, {hi:.2f}]",
+            ]
+        )
+    paper = pw["paper"]
+    rows.append(
+        [
+            "the paper",
+            f"about {paper['development_steps']:,}",
+            "",
+            paper["final_ratio_q_over_smile"],
+        ]
+    )
+    header = ["babbling / acquisition episodes", "development steps", "Q / SMILe, tasks alone"]
+    return _table([*header, "Q / SMILe, development counted [95% CI]"], rows)
+
+
 @renderer("generalize.selection", "generalize_selection/results.json")
 def generalize_selection(res: dict[str, Any]) -> str:
     """generalize_select.py: SMILe/Q per family on the selection maps, one row per variant."""
@@ -964,9 +1031,16 @@ def generalize_selection(res: dict[str, Any]) -> str:
             for f in families
         ]
         kw = json.dumps(v["kwargs"]) if v["kwargs"] else "—"
-        rule = v.get("rule", "smile")
+        flags = [f"--{k.replace('_', '-')} {x}" for k, x in v.get("flags", {}).items()]
+        rule = ", ".join([v.get("rule", "smile"), *flags])
         rows.append([f"{name}{mark}", rule, f"`{kw}`", *cells, f"**{v['criterion']:.3f}**"])
-    header = ["variant", "--rules", "--four-room-kwargs", *families, "criterion: mean over maps"]
+    header = [
+        "variant",
+        "--rules (flags)",
+        "--four-room-kwargs",
+        *families,
+        "criterion: mean over maps",
+    ]
     return _table(header, rows)
 
 

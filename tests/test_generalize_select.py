@@ -41,7 +41,7 @@ def _generalize(root: Path, smile: dict[str, float], q: float = 100.0) -> Path:
 
 def _compare(
     root: Path, name: str, smile: dict[str, float], kwargs: Any, q: float = 100.0,
-    rule: str = "smile",
+    rule: str = "smile", goals: int = 3,
 ) -> Path:  # fmt: skip
     folder = root / name
     folder.mkdir()
@@ -56,7 +56,7 @@ def _compare(
         }
         for m in MAPS
     }
-    res = {"config": {"four_room_kwargs": kwargs}, "four_room": four_room}
+    res = {"config": {"four_room_kwargs": kwargs, "goals": goals}, "four_room": four_room}
     (folder / "results.json").write_text(json.dumps(res))
     return folder
 
@@ -90,7 +90,7 @@ def test_previous_variants_are_carried_over_and_compete(tmp_path: Path) -> None:
     # a later variant may be another compare column (--rules smile_betweenness): --rule
     b = _compare(
         tmp_path, "b", {"rooms:0": 0.6, "maze:0": 0.9, "maze:1": 0.6}, {"y": 2},
-        rule="smile_betweenness",
+        rule="smile_betweenness", goals=5,
     )  # fmt: skip
     second = tmp_path / "second"
     p = _main(
@@ -106,6 +106,8 @@ def test_previous_variants_are_carried_over_and_compete(tmp_path: Path) -> None:
     )
     assert res["chosen"] == "B" and abs(res["variants"]["B"]["criterion"] - 0.7) < 1e-12
     assert [v["rule"] for v in res["variants"].values()] == ["smile", "smile", "smile_betweenness"]
+    # a protocol setting the variant changed is recorded (the reference ran 3 goals)
+    assert "flags" not in res["variants"]["A"] and res["variants"]["B"]["flags"] == {"goals": 5}
 
 
 def test_unpaired_runs_and_duplicate_names_are_refused(tmp_path: Path) -> None:
