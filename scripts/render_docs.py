@@ -930,12 +930,14 @@ def generalize_goals(res: dict[str, Any], run: str) -> str:
 
 @renderer("generalize.bill", "{0}/results.json", args=("RUN",))
 def generalize_bill(res: dict[str, Any], run: str) -> str:
-    """The development bill per family (evaluation maps): SMILe's development steps, the steps
-    saved per task against Q-learning, and the break-even number of tasks (median over maps)."""
+    """The development bill per family (evaluation maps): SMILe's development steps (those of
+    its first variant, ``smile_*``, where the run has one), the steps saved per task against
+    Q-learning, and the break-even number of tasks (median over maps)."""
+    rule = _smile_variant(res)
     per: dict[str, list[dict[str, Any]]] = {}
     for rec in res["maps"]:
         if rec["set"] == "evaluation":
-            per.setdefault(rec["family"], []).append(rec["rules"]["smile"])
+            per.setdefault(rec["family"], []).append(rec["rules"][rule])
     rows = []
     for family, recs in per.items():
         dev = [r["development_steps"] for r in recs]
@@ -953,12 +955,17 @@ def generalize_bill(res: dict[str, Any], run: str) -> str:
         )
     header = [
         "family",
-        "SMILe development steps (mean)",
+        f"{_RULES.get(rule, rule)} development steps (mean)",
         "steps saved per task (mean)",
-        "maps where SMILe saves",
+        "maps where its options save",
         "break-even tasks (median of those)",
     ]
     return _table(header, rows)
+
+
+def _smile_variant(res: dict[str, Any]) -> str:
+    """The run's first SMILe variant (``smile_*``), else ``smile``."""
+    return next((r for r in res["config"]["rules"].split(",") if r.startswith("smile_")), "smile")
 
 
 @renderer("generalize.readme", "{0}/results.json", args=("RUN",))
@@ -967,7 +974,7 @@ def generalize_readme(res: dict[str, Any], run: str) -> str:
     [95% CI over maps] (max), and the break-even tasks of the first SMILe variant (median over
     the maps where it saves; ``smile`` where the run has no variant)."""
     rules = res["config"]["rules"].split(",")
-    variant = next((r for r in rules if r.startswith("smile_")), "smile")
+    variant = _smile_variant(res)
     even: dict[str, list[float]] = {}
     for rec in res["maps"]:
         if rec["set"] == "evaluation":

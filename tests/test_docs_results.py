@@ -74,8 +74,15 @@ def test_the_tables_that_exist_are_rendered() -> None:
     # every registered renderer is used somewhere (no dead table)
     assert set(rd.RENDERERS) <= specs
     readme = {r.spec for r in rd.find_regions((ROOT / "README.md").read_text())}
-    # the README's results tables: Table 1 and the SB3 pairs (issue 23: "README ... its numbers")
-    assert readme == {"four_room.table1", "sb3.pairs"}
+    # the README's results: Table 1, the SB3 pairs (issue 23: "README ... its numbers"), the
+    # generated worlds with their command's wall time and the Playworld's bill (issue 21)
+    assert readme == {
+        "four_room.table1",
+        "sb3.pairs",
+        "generalize.readme generalize_chosen",
+        "value generalize_chosen/timing.json wall_s ,.0f",
+        "playworld.bill",
+    }
 
 
 def test_check_command_passes_on_the_checkout(capsys: pytest.CaptureFixture[str]) -> None:

@@ -32,16 +32,21 @@ def test_readme_has_python_and_bash_blocks() -> None:
 
 
 def test_readme_is_a_front_door() -> None:
-    """At most about 150 lines: install, the main job, the tests, a quickstart, one table."""
+    """At most about 200 lines: install, the main job, the tests, a quickstart, the tables."""
     text = README.read_text()
-    assert len(text.splitlines()) <= 155
+    assert len(text.splitlines()) <= 200
     headings = [line for line in text.splitlines() if line.startswith("## ")]
     for needed in ("## Install", "## The main job", "## The tests", "## Quickstart",
                    "## Use the options with SB3", "## Development"):
         assert needed in headings, needed
     assert len(readme_blocks("python")[0].strip().splitlines()) <= 15  # the quickstart
-    # two results tables, rendered from their files: Table 1 and the SB3 pairs (issue 23)
-    assert text.count("<!-- results:") == 2
+    # the results tables, rendered from their files: Table 1, the generated worlds and the
+    # Playworld's development bill (issue 21: "in README with both tables"), the SB3 pairs
+    # (issue 23)
+    regions = re.findall(r"<!-- results:([\w.]+)", text)
+    assert regions == [
+        "four_room.table1", "value", "generalize.readme", "playworld.bill", "sb3.pairs"
+    ]  # fmt: skip
     assert "benchmarks/results/four_room/fig3_subgoal_density.png" in text  # a committed figure
 
 
