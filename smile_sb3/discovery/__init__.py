@@ -369,12 +369,14 @@ def smile_betweenness_rule(ctx: DiscoveryContext) -> RuleResult:
 
     Example:
         >>> import numpy as np, scipy.sparse as sp
-        >>> # a line 0 - 1 - 2 - 3: the middle states carry the shortest paths
-        >>> P = sp.csr_matrix(np.array([[0, 1, 0, 0], [.5, 0, .5, 0], [0, .5, 0, .5],
-        ...                             [0, 0, 1, 0]], dtype=float))
-        >>> ctx = DiscoveryContext(P=P, counts=np.full(4, 9), candidates=np.ones(4, bool))
-        >>> get_subgoal_rule("smile_betweenness")(ctx).subgoal in (1, 2)
-        True
+        >>> line = np.diag(np.ones(4), 1) + np.diag(np.ones(4), -1)   # 0 - 1 - 2 - 3 - 4
+        >>> P = sp.csr_matrix(line / line.sum(axis=1, keepdims=True))
+        >>> rho = lambda P, **kw: np.array([1.0, 0.8, 0.1, 0.0, 0.0])  # gamma = 0: I = rho
+        >>> ctx = DiscoveryContext(P=P, counts=np.full(5, 9), candidates=np.ones(5, bool),
+        ...                        gamma=0.0, local_interest=rho)
+        >>> r = get_subgoal_rule("smile_betweenness")(ctx)   # b / max b = [0, .75, 1, .75, 0]
+        >>> r.subgoal, r.scores.round(2).tolist()
+        (1, [0.0, 0.6, 0.1, 0.0, 0.0])
     """
     base = smile_rule(ctx)
     if base.subgoal is None:
