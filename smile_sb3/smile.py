@@ -983,9 +983,11 @@ class SMILe:
         if self.run_info:
             state["run"] = self.run_info
         date = (1980, 1, 1, 0, 0, 0)
-        with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-            zf.writestr(zipfile.ZipInfo("state.json", date), json.dumps(state, sort_keys=True))
-            zf.writestr(zipfile.ZipInfo("options.zip", date), self.options.to_bytes())
+        deflate = zipfile.ZIP_DEFLATED  # a ZipInfo member is stored unless told otherwise
+        with zipfile.ZipFile(buf, "w", compression=deflate) as zf:
+            state_json = json.dumps(state, sort_keys=True)
+            zf.writestr(zipfile.ZipInfo("state.json", date), state_json, compress_type=deflate)
+            zf.writestr(zipfile.ZipInfo("options.zip", date), self.options.to_bytes(), deflate)
         path = d / "checkpoint.zip"
         atomic_write_bytes(path, buf.getvalue())
         return path

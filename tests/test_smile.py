@@ -396,6 +396,10 @@ def test_checkpoint_without_option_termination_resumes_as_the_paper(tmp_path: Pa
     ck = tmp_path / "checkpoint.zip"
     with zipfile.ZipFile(ck) as zf:
         files = {n: zf.read(n) for n in zf.namelist()}
+        # compressed members with the zip epoch as their date (no wall-clock time in the file)
+        assert {(i.compress_type, i.date_time) for i in zf.infolist()} == {
+            (zipfile.ZIP_DEFLATED, (1980, 1, 1, 0, 0, 0))
+        }
     state = json.loads(files["state.json"])
     assert state["config"].pop("option_termination") == "subgoal"
     files["state.json"] = json.dumps(state).encode()
