@@ -942,15 +942,14 @@ def generalize_bill(res: dict[str, Any], run: str) -> str:
     for family, recs in per.items():
         dev = [r["development_steps"] for r in recs]
         saved = [r["steps_saved_per_task"] for r in recs]
-        even = [r["break_even_tasks"] for r in recs]
-        paying = [e for e in even if e != "never"]
+        n_paying, median = _median_break_even(r["break_even_tasks"] for r in recs)
         rows.append(
             [
                 family,
                 f"{sum(dev) / len(dev):,.0f}",
                 f"{sum(saved) / len(saved):,.0f}",
-                f"{len(paying)} of {len(recs)}",
-                f"{sorted(paying)[len(paying) // 2]:,.0f}" if paying else "never",
+                f"{n_paying} of {len(recs)}",
+                median,
             ]
         )
     header = [
@@ -964,8 +963,16 @@ def generalize_bill(res: dict[str, Any], run: str) -> str:
 
 
 def _smile_variant(res: dict[str, Any]) -> str:
-    """The run's first SMILe variant (``smile_*``), else ``smile``."""
-    return next((r for r in res["config"]["rules"].split(",") if r.startswith("smile_")), "smile")
+    """The run's first SMILe variant (the rules generalize judged in ``verdicts_by_rule``, see
+    ``generalize.smile_variants``), else ``smile``."""
+    return next(iter(res.get("verdicts_by_rule", {})), "smile")
+
+
+def _median_break_even(values: Iterable[float | str]) -> tuple[int, str]:
+    """Of break-even counts (``"never"`` where nothing is saved): how many pay off, and the
+    median of those (``"never"`` if none does)."""
+    paying = sorted(v for v in values if v != "never")
+    return len(paying), f"{paying[len(paying) // 2]:,.0f}" if paying else "never"
 
 
 @renderer("generalize.readme", "{0}/results.json", args=("RUN",))
@@ -975,11 +982,10 @@ def generalize_readme(res: dict[str, Any], run: str) -> str:
     the maps where it saves; ``smile`` where the run has no variant)."""
     rules = res["config"]["rules"].split(",")
     variant = _smile_variant(res)
-    even: dict[str, list[float]] = {}
+    even: dict[str, list[float | str]] = {}
     for rec in res["maps"]:
         if rec["set"] == "evaluation":
-            e = rec["rules"][variant]["break_even_tasks"]
-            even.setdefault(rec["family"], []).extend([] if e == "never" else [e])
+            even.setdefault(rec["family"], []).append(rec["rules"][variant]["break_even_tasks"])
     rows = []
     for family, per_set in res["families"].items():
         per_rule = per_set["evaluation"]
@@ -989,11 +995,15 @@ def generalize_readme(res: dict[str, Any], run: str) -> str:
             cells.append(
                 f"{_ci(a['ratio_mean'], a['ratio_mean_ci'], '.2f')} ({a['ratio_max']:.2f})"
             )
-        paying = sorted(even.get(family, []))
-        cells.append(f"{paying[len(paying) // 2]:,.0f}" if paying else "never")
+        cells.append(_median_break_even(even.get(family, []))[1])
         rows.append(cells)
     header = ["family", "maps", *(f"{_RULES.get(r, r)}" for r in rules)]
     return _table([*header, f"{_RULES.get(variant, variant)}: break-even tasks"], rows)
+
+
+def _budget(r: dict[str, Any]) -> dict[str, Any]:
+    """A playworld_budget.py row's development budget (its ``chosen`` has the same keys)."""
+    return {k: r[k] for k in ("babbling_episodes", "acquisition_episodes", "max_skills")}
 
 
 @renderer("playworld.bill", "playworld_budget/results.json", "playworld/results.json")
@@ -1002,8 +1012,7 @@ def playworld_bill(res: dict[str, Any], pw: dict[str, Any]) -> str:
     one chosen on the selection seeds, against the paper's figures."""
     rows = []
     for r in res["evaluation"]:
-        budget = {k: r[k] for k in ("babbling_episodes", "acquisition_episodes", "max_skills")}
-        name = "chosen on the selection seeds" if budget == res["chosen"] else "the defaults"
+        name = "chosen on the selection seeds" if _budget(r) == res["chosen"] else "the defaults"
         lo, hi = r["ratio_with_development_ci95"]
         rows.append(
             [
@@ -1057,8 +1066,7 @@ def playworld_budget(res: dict[str, Any]) -> str:
     rows = []
     for name in ("selection", "evaluation"):
         for r in res[name]:
-            budget = {k: r[k] for k in ("babbling_episodes", "acquisition_episodes", "max_skills")}
-            mark = " (chosen)" if budget == res["chosen"] else ""
+            mark = " (chosen)" if _budget(r) == res["chosen"] else ""
             lo, hi = r["ratio_with_development_ci95"]
             rows.append(
                 [

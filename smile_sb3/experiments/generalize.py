@@ -469,21 +469,22 @@ def format_tables(results: Mapping[str, Any]) -> str:
         "upper end < 1; SMILe's mean ratio <= betweenness's; < random subgoals')",
         "",
     ]
-    rows = [
-        [family, v["mean"], v["max"], v["vs_betweenness"], v["vs_random"]]
-        for family, v in results["verdicts"].items()
-    ]
-    lines += table(["family", "mean", "max", "vs betweenness", "vs random"], rows)
+    lines += _verdict_table(results["verdicts"])
     for rule, per_family in results.get("verdicts_by_rule", {}).items():
         lines += ["", f"### The goals for {rule} (the same goals, its column as SMILe's)", ""]
-        rows = [
-            [family, v["mean"], v["max"], v["vs_betweenness"], v["vs_random"]]
-            for family, v in per_family.items()
-        ]
-        lines += table(["family", "mean", "max", "vs betweenness", "vs random"], rows)
+        lines += _verdict_table(per_family)
     if results.get("minigrid"):
         lines += _minigrid_tables(results, rules)
     return "\n".join(lines) + "\n"
+
+
+def _verdict_table(per_family: Mapping[str, Mapping[str, str]]) -> list[str]:
+    """One table of :func:`verdicts`: a row per family."""
+    rows = [
+        [family, v["mean"], v["max"], v["vs_betweenness"], v["vs_random"]]
+        for family, v in per_family.items()
+    ]
+    return table(["family", "mean", "max", "vs betweenness", "vs random"], rows)
 
 
 def _minigrid_tables(results: Mapping[str, Any], rules: Sequence[str]) -> list[str]:
