@@ -56,12 +56,12 @@ from smile_sb3.experiments.protocol import (
 from smile_sb3.experiments.report import (
     ci_cell,
     ci_cells,
+    cli_runner,
     grid_panel,
     pyplot,
     save_figure,
     table,
-    write_json,
-    write_text,
+    write_outputs,
 )
 from smile_sb3.experiments.runner import start
 from smile_sb3.experiments.settings import (
@@ -79,7 +79,6 @@ from smile_sb3.experiments.settings import (
     check_engine,
     check_ints,
     check_jobs,
-    dataclass_from_args,
     results_config,
     split_list,
     with_defaults,
@@ -421,8 +420,6 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
         results["skipped_rules"] = skipped
     if cfg.figures:
         plot_subgoals(results, out / "subgoals.png")
-    write_text(out / "table.md", format_tables(results))
-    write_json(out / "results.json", results)
     timing = {
         "jobs": jobs,
         "wall_s": t_end - t0,
@@ -430,9 +427,7 @@ def run(cfg: CompareConfig) -> dict[str, Any]:
         "tasks_s": t_tasks - t_dev,
         "playworld_s": t_end - t_pw0,
     }
-    write_json(out / "timing.json", timing)
-    results["timing"] = timing
-    return results
+    return write_outputs(out, results, timing, format_tables(results))
 
 
 # --- command line ---------------------------------------------------------------------------------
@@ -441,19 +436,10 @@ def add_cli(subparsers: Any) -> None:
     add_config_parser(
         subparsers,
         CompareConfig,
-        _run_cli,
+        cli_runner(CompareConfig, run, format_tables, ", table.md and subgoals.png"),
         "compare",
         help="SMILe against other subgoal-discovery rules (betweenness, eigenoptions, ...)",
         description="Develop options with every subgoal rule (same babbling, acquisition and "
         "task learner), learn the Table 1 tasks (and Playworld stage two) with them, and "
         "write results.json, table.md and subgoals.png to --out.",
     )
-
-
-def _run_cli(args: Any) -> int:
-    cfg = dataclass_from_args(CompareConfig, args)
-    results = run(cfg)
-    print(format_tables(results), end="")
-    print(f"\nwall time {results['timing']['wall_s']:.1f} s with {results['timing']['jobs']} jobs")
-    print(f"wrote {Path(cfg.out) / 'results.json'}, table.md and subgoals.png")
-    return 0

@@ -62,8 +62,7 @@ from smile_sb3.experiments.report import (
     pyplot,
     save_figure,
     table,
-    write_json,
-    write_text,
+    write_outputs,
 )
 from smile_sb3.experiments.runner import start
 from smile_sb3.experiments.settings import (
@@ -450,9 +449,8 @@ def run(cfg: FourRoomConfig) -> dict[str, Any]:
         "development_primitive_steps": int(dev_steps),
         "total_primitive_steps_per_s": (task_steps + dev_steps) / max(t_end - t_start, 1e-9),
     }
-    write_text(out / "table.md", format_table(results))
-    write_json(out / "results.json", results)
-    write_json(out / "timing.json", timing, newline=True)
+    write_outputs(out, results, timing, format_table(results), newline=True)
+    del results["timing"]  # the results are results.json's (wall times: timing.json)
     return results
 
 

@@ -44,7 +44,7 @@ import numpy as np
 from smile_sb3.envs import FourRoomEnv
 from smile_sb3.envs.maps import FAMILIES
 from smile_sb3.experiments import compare
-from smile_sb3.experiments.report import ci_cell, table, write_json, write_text
+from smile_sb3.experiments.report import ci_cell, cli_runner, table, write_outputs
 from smile_sb3.experiments.runner import task_seed
 from smile_sb3.experiments.settings import (
     BudgetSettings,
@@ -56,7 +56,6 @@ from smile_sb3.experiments.settings import (
     SetSettings,
     add_config_parser,
     check_ints,
-    dataclass_from_args,
     results_config,
     split_list,
     with_defaults,
@@ -575,12 +574,8 @@ def run(cfg: GeneralizeConfig) -> dict[str, Any]:
         skipped = {m: skipped_rules(m, cfg.rule_list()) for m in cfg.minigrid_list()}
         if any(skipped.values()):
             results["skipped_rules"] = {m: v for m, v in skipped.items() if v}
-    write_text(out / "table.md", format_tables(results))
-    write_json(out / "results.json", results)
     timing = {"jobs": res["timing"]["jobs"], "wall_s": time.perf_counter() - t0}
-    write_json(out / "timing.json", timing)
-    results["timing"] = timing
-    return results
+    return write_outputs(out, results, timing, format_tables(results))
 
 
 # --- command line ---------------------------------------------------------------------------------
@@ -589,19 +584,10 @@ def add_cli(subparsers: Any) -> None:
     add_config_parser(
         subparsers,
         GeneralizeConfig,
-        _run_cli,
+        cli_runner(GeneralizeConfig, run, format_tables, " and table.md"),
         "generalize",
         help="the Table 1 protocol and the subgoal rules on generated maps (issue 21)",
         description="Run compare's protocol (recommended learner) on --maps-per-family generated "
         "maps of each family, on selection and evaluation map seeds, and write results.json and "
         "table.md to --out: per map, per family and set, the development bill and the goals.",
     )
-
-
-def _run_cli(args: Any) -> int:
-    cfg = dataclass_from_args(GeneralizeConfig, args)
-    results = run(cfg)
-    print(format_tables(results), end="")
-    print(f"\nwall time {results['timing']['wall_s']:.1f} s with {results['timing']['jobs']} jobs")
-    print(f"wrote {Path(cfg.out) / 'results.json'} and table.md")
-    return 0

@@ -16,11 +16,13 @@ __all__ = [
     "cell_text",
     "ci_cell",
     "ci_cells",
+    "cli_runner",
     "grid_panel",
     "pyplot",
     "save_figure",
     "table",
     "write_json",
+    "write_outputs",
     "write_text",
 ]
 
@@ -73,6 +75,45 @@ def write_json(path: Path, obj: Any, indent: int | None = 1, newline: bool = Fal
     """Write ``json.dumps(obj, indent=indent)`` (and a final newline with ``newline``) to
     ``path`` atomically."""
     write_text(path, json.dumps(obj, indent=indent) + ("\n" if newline else ""))
+
+
+def write_outputs(
+    out: Path,
+    results: dict[str, Any],
+    timing: dict[str, Any],
+    tables: str | None = None,
+    *,
+    newline: bool = False,
+) -> dict[str, Any]:
+    """An experiment's last writes: ``table.md`` (``tables``, where given), ``results.json``
+    (deterministic), then ``timing.json`` (wall times; a final newline with ``newline``), and
+    ``results["timing"] = timing`` (after ``results.json`` is written); return ``results``."""
+    if tables is not None:
+        write_text(out / "table.md", tables)
+    write_json(out / "results.json", results)
+    write_json(out / "timing.json", timing, newline=newline)
+    results["timing"] = timing
+    return results
+
+
+def cli_runner(
+    cls: type, run: Callable[[Any], dict[str, Any]], tables: Callable[[Any], str], wrote: str
+) -> Callable[[Any], int]:
+    """The ``func`` of an experiment's sub-command: build the config ``cls`` from the parsed
+    options, ``run`` it, print ``tables(results)``, the wall time and jobs of
+    ``results["timing"]`` and ``wrote <out>/results.json<wrote>``; exit status 0."""
+    from smile_sb3.experiments.settings import dataclass_from_args
+
+    def run_cli(args: Any) -> int:
+        cfg = dataclass_from_args(cls, args)
+        results = run(cfg)
+        t = results["timing"]
+        print(tables(results), end="")
+        print(f"\nwall time {t['wall_s']:.1f} s with {t['jobs']} jobs")
+        print(f"wrote {Path(cfg.out) / 'results.json'}{wrote}")
+        return 0
+
+    return run_cli
 
 
 def pyplot() -> Any:

@@ -63,7 +63,14 @@ from smile_sb3.experiments.protocol import (
     goals_and_engines,
     run_goal_tasks,
 )
-from smile_sb3.experiments.report import cell_text, ci_cells, pyplot, table, write_json, write_text
+from smile_sb3.experiments.report import (
+    cell_text,
+    ci_cells,
+    pyplot,
+    table,
+    write_outputs,
+    write_text,
+)
 from smile_sb3.experiments.runner import BACKENDS, Backend
 from smile_sb3.experiments.settings import (
     CHOICES,
@@ -754,7 +761,6 @@ def run(cfg: SweepConfig) -> dict[str, Any]:
         "selection": sel,
         "evaluation": ev,
     }
-    write_json(out / "results.json", results)
     write_report(results, out, figures=cfg.figures)
     timing = {
         "backend": cfg.backend,
@@ -763,9 +769,7 @@ def run(cfg: SweepConfig) -> dict[str, Any]:
         "selection_s": t_sel - t0,
         "evaluation_s": t_end - t_sel,
     }
-    write_json(out / "timing.json", timing)
-    results["timing"] = timing
-    return results
+    return write_outputs(out, results, timing)
 
 
 # --- command line --------------------------------------------------------------------------------
