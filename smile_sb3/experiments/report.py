@@ -12,6 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from smile_sb3.experiments.settings import dataclass_from_args
+
 __all__ = [
     "cell_text",
     "ci_cell",
@@ -102,10 +104,9 @@ def cli_runner(
     """The ``func`` of an experiment's sub-command: build the config ``cls`` from the parsed
     options, ``run`` it, print ``tables(results)``, the wall time and jobs of
     ``results["timing"]`` and ``wrote <out>/results.json<wrote>``; exit status 0."""
-    from smile_sb3.experiments.settings import dataclass_from_args
 
     def run_cli(args: Any) -> int:
-        cfg = dataclass_from_args(cls, args)
+        cfg: Any = dataclass_from_args(cls, args)
         results = run(cfg)
         t = results["timing"]
         print(tables(results), end="")
