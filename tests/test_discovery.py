@@ -141,6 +141,72 @@ def test_sparse_eigensolver_agrees_with_the_dense_one() -> None:
     assert np.all(d > 0) or np.all(d < 0)
 
 
+def _another_cpu(monkeypatch: pytest.MonkeyPatch, seed: int) -> None:
+    """``np.linalg.eigh`` as another CPU's LAPACK kernel may answer: every eigenspace in another
+    orthonormal basis (a simple eigenvector may flip its sign), every number off by ~1e-13."""
+    real = np.linalg.eigh
+    rng = np.random.default_rng(seed)
+
+    def eigh(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        w, v = real(a)
+        v = v.copy()
+        i = 0
+        while i < w.size:
+            j = i + 1
+            while j < w.size and w[j] - w[j - 1] < 1e-10:
+                j += 1
+            q, _ = np.linalg.qr(rng.standard_normal((j - i, j - i)))
+            v[:, i:j] = v[:, i:j] @ q
+            i = j
+        noise = rng.uniform(-1e-13, 1e-13, size=(w.size + 1, w.size))
+        return w + noise[0], v + noise[1:]
+
+    monkeypatch.setattr(np.linalg, "eigh", eigh)
+
+
+def _cycle(n: int) -> np.ndarray:
+    return _walk(np.roll(np.eye(n), 1, axis=1) + np.roll(np.eye(n), -1, axis=1))
+
+
+@pytest.mark.parametrize("cpu", [None, 0, 1, 2])
+def test_eigenoptions_on_a_cycle_do_not_depend_on_the_eigenbasis(cpu, monkeypatch) -> None:
+    # the 8-cycle's eigenvalues 1 - cos(2 pi k / 8) are double: e_1, e_2 span cos and sin of
+    # 2 pi s / 8. The canonical basis starts from the projector's column of state 0: cos, peak
+    # at 0, trough at 4; then sin (column 1 minus its cos part), peak at 2, trough at 6
+    if cpu is not None:
+        _another_cpu(monkeypatch, cpu)
+    vals, vecs, _ = laplacian_eigenvectors(_cycle(8), 2)
+    np.testing.assert_allclose(vals, [1 - np.cos(np.pi / 4)] * 2, atol=1e-9)
+    s = np.arange(8)
+    np.testing.assert_allclose(vecs[:, 0], np.cos(2 * np.pi * s / 8), atol=1e-9)
+    np.testing.assert_allclose(vecs[:, 1], np.sin(2 * np.pi * s / 8), atol=1e-9)
+    known: tuple[int, ...] = ()
+    for _ in range(4):
+        known += (int(eigenoptions_rule(_ctx(_cycle(8), known=known)).subgoal),)  # type: ignore[arg-type]
+    assert known == (0, 4, 2, 6)
+
+
+@pytest.mark.parametrize("cpu", [None, 0, 1, 2, 3])
+def test_covering_breaks_the_tie_of_a_symmetric_graph_by_state_id(cpu, monkeypatch) -> None:
+    # the 5-line's Fiedler vector is antisymmetric: f[0] = -f[4], |f| ties at both ends. The
+    # first extreme entry, state 0, is signed positive and comes first; state 4 next
+    if cpu is not None:
+        _another_cpu(monkeypatch, cpu)
+    f, _ = fiedler_vector(_line(5))
+    assert f[0] == pytest.approx(1.0) and f[4] == pytest.approx(-1.0)
+    assert covering_rule(_ctx(_line(5))).subgoal == 0
+    assert covering_rule(_ctx(_line(5), known=(0,))).subgoal == 4
+
+
+def test_sparse_eigenspaces_get_the_canonical_basis_too() -> None:
+    n = 450  # above the dense threshold: a double eigenvalue from ARPACK
+    vals, vecs, _ = laplacian_eigenvectors(_cycle(n), 2)
+    np.testing.assert_allclose(vals, [1 - np.cos(2 * np.pi / n)] * 2, atol=1e-9)
+    np.testing.assert_allclose(vecs[:, 0], np.cos(2 * np.pi * np.arange(n) / n), atol=1e-6)
+    assert eigenoptions_rule(_ctx(_cycle(n))).subgoal == 0
+    assert eigenoptions_rule(_ctx(_cycle(n), known=(0,))).subgoal == n // 2
+
+
 def test_disconnected_model_uses_the_largest_component() -> None:
     A = np.zeros((7, 7))
     A[:5, :5] = _line(5) > 0  # a 5-line ...

@@ -19,6 +19,7 @@ from smile_sb3.experiments.analysis import (
     decision_model,
     diffusion_time,
     diffusion_times,
+    exact_solve,
     mean_first_passage_times,
     option_models,
 )
@@ -200,6 +201,29 @@ def test_diffusion_time_two_and_three_state_chains() -> None:
     # hitting times 0->1: 1, 2->1: 1, 1->0: 3, 1->2: 3, 0->2: 4, 2->0: 4
     assert diffusion_time(PATH3) == pytest.approx(16 / 6)
     assert diffusion_time(PATH3, unit="decisions") == pytest.approx(16 / 6)
+
+
+def test_exact_solve_agrees_with_lapack_and_refuses_a_singular_matrix() -> None:
+    rng = np.random.default_rng(0)
+    A, B = rng.standard_normal((30, 30)), rng.standard_normal((30, 3))
+    np.testing.assert_allclose(exact_solve(A, B), np.linalg.solve(A, B), rtol=1e-9, atol=1e-12)
+    with pytest.raises(np.linalg.LinAlgError, match="singular"):
+        exact_solve(np.array([[1.0, 2.0], [2.0, 4.0]]), np.eye(2))
+
+
+def test_diffusion_time_does_not_ask_lapack(monkeypatch) -> None:
+    # LAPACK's last digits depend on the CPU's kernel and threads: the first-passage times
+    # are solved by exact_solve, elementwise arithmetic only
+    def refuse(*args: object, **kwargs: object) -> None:
+        raise AssertionError("LAPACK called")
+
+    for name in ("solve", "inv", "lstsq", "pinv"):
+        monkeypatch.setattr(np.linalg, name, refuse)
+    assert diffusion_times(PATH3) == pytest.approx({"primitive": 16 / 6, "decisions": 16 / 6})
+    with pytest.raises(ValueError, match="not irreducible"):  # 0 <-> 1, 2 alone
+        mean_first_passage_times(np.array([[0.0, 1, 0], [1, 0, 0], [0, 0, 1]]))
+    with pytest.raises(ValueError, match="not irreducible"):  # 2 is left and never re-entered
+        mean_first_passage_times(np.array([[0.0, 1, 0], [1, 0, 0], [0.5, 0.5, 0]]))
 
 
 def test_option_model_and_diffusion_with_an_option_by_hand() -> None:

@@ -5,11 +5,12 @@ Issue 24 moved the experiments onto one protocol (settings, protocol, runner, st
 report) with byte-identical results; its hashes were recorded on the code before the split
 (commit 780f18d). Issue 19 (part 3) then gave the experiments' ``--engine`` both stages, and
 ``results.json`` the ``engines`` of each stage (``development``, ``tasks``; it had ``engine``,
-the tasks' only). The hashes below are of the code after that, recorded with
-``OPENBLAS_NUM_THREADS=1`` (the diffusion times' last digits depend on the BLAS threads; at these
-sizes the hashes were the same without it) by running this file as a script::
+the tasks' only). The hashes below are of the code after that, and after the diffusion times
+moved off LAPACK (``analysis.exact_solve``: the same bits on every CPU; only the ``results.json``
+of the cases with diffusion times changed, in their last digits), recorded by running this file
+as a script::
 
-    OPENBLAS_NUM_THREADS=1 python tests/test_experiments_fingerprint.py
+    python tests/test_experiments_fingerprint.py
 
 What they pin:
 

@@ -73,6 +73,11 @@ __all__ = [
 
 _DENSE_EIG_MAX = 400
 """Graphs up to this many states are decomposed densely (exact); larger ones by ARPACK."""
+_SPECTRAL_TIE = 1e-8
+"""Eigenvalues closer than this form one eigenspace, and entries of a unit-scaled eigenvector
+closer than this tie (the lowest state id wins). The LAPACK kernel the CPU selects changes the
+last digits (about 1e-13); symmetric states and degenerate eigenvalues would otherwise make the
+spectral rules' subgoals depend on the machine."""
 _EXACT_BETWEENNESS_MAX = 3000
 """Betweenness is exact up to this many states; sampled (``k`` pivots) above."""
 
@@ -207,8 +212,10 @@ def laplacian_eigenvectors(P: Any, k: int) -> tuple[np.ndarray, np.ndarray, np.n
     transition graph (self-loops dropped), restricted to its largest connected component (on
     which the smallest eigenvalue, 0, is trivial and skipped). Small graphs are decomposed
     densely; larger ones by ``scipy.sparse.linalg.eigsh``. Each eigenvector is scaled back by
-    ``D^{-1/2}`` (the random-walk Laplacian's eigenvector) and signed so that its entry of
-    largest magnitude is positive.
+    ``D^{-1/2}`` (the random-walk Laplacian's eigenvector), divided by its largest magnitude and
+    signed so that its first entry of largest magnitude is positive. Results do not depend on
+    the CPU's linear-algebra kernel: eigenspaces of equal eigenvalues get a canonical basis and
+    entries within :data:`_SPECTRAL_TIE` count as equal.
 
     Args:
         P: transition matrix of shape ``(n, n)`` (dense or sparse).
@@ -237,27 +244,69 @@ def laplacian_eigenvectors(P: Any, k: int) -> tuple[np.ndarray, np.ndarray, np.n
     m = int(min(k, n - 1))
     if n <= _DENSE_EIG_MAX:
         w, v = np.linalg.eigh(np.eye(n) - S.toarray())
-        vals, vecs = w[1 : m + 1], v[:, 1 : m + 1]
     else:
         import scipy.sparse.linalg as spla
 
         # shift-invert around a point just below 0: the eigenvalues of L nearest to it are
         # the smallest (L is positive semi-definite); a fixed generic start vector keeps it
-        # deterministic (a symmetric one would miss the antisymmetric eigenvectors)
+        # deterministic (a symmetric one would miss the antisymmetric eigenvectors); a few more
+        # than wanted, so that an eigenspace cut at the m-th is whole for _canonical_basis
         L = (sp.identity(n, format="csc") - S).tocsc()
         v0 = np.random.default_rng(0).standard_normal(n)
-        w, v = spla.eigsh(L, k=m + 1, sigma=-1e-3, which="LM", v0=v0, tol=1e-12)
+        extra = max(0, min(4, n - 2 - m))
+        w, v = spla.eigsh(L, k=m + 1 + extra, sigma=-1e-3, which="LM", v0=v0, tol=1e-12)
         order = np.argsort(w)
-        vals = w[order][1 : m + 1]
-        vecs = v[:, order][:, 1 : m + 1]
-    vecs = vecs * dm[:, None]
+        w, v = w[order], v[:, order]
+    whole = m  # the first m eigenpairs and the rest of the eigenspace the m-th belongs to
+    while whole + 1 < w.size and w[whole + 1] - w[whole] < _SPECTRAL_TIE:
+        whole += 1
+    vals, vecs = w[1 : m + 1], _canonical_basis(w[1 : whole + 1], v[:, 1 : whole + 1])
+    vecs = vecs[:, :m] * dm[:, None]
     for j in range(vecs.shape[1]):
-        col = vecs[:, j]
-        i = int(np.argmax(np.abs(col)))
-        if col[i] < 0:
-            vecs[:, j] = -col
-        vecs[:, j] /= np.max(np.abs(vecs[:, j])) or 1.0
+        col = vecs[:, j] / (np.max(np.abs(vecs[:, j])) or 1.0)
+        i = int(np.argmax(np.abs(col) >= 1.0 - _SPECTRAL_TIE))  # the first extreme entry
+        vecs[:, j] = -col if col[i] < 0 else col
     return np.asarray(vals), vecs, comp
+
+
+def _canonical_basis(vals: np.ndarray, vecs: np.ndarray) -> np.ndarray:
+    """``vecs`` with each eigenspace's basis replaced by one that depends on the space only.
+
+    Within a cluster of eigenvalues closer than :data:`_SPECTRAL_TIE` any orthonormal basis is
+    an eigenbasis, and which one LAPACK returns depends on the CPU. The canonical one:
+    Gram-Schmidt on the columns of the space's projector ``V V^T``, in state order, skipping
+    those already spanned.
+
+    Example:
+        >>> import numpy as np
+        >>> c, s = np.cos(0.3), np.sin(0.3)   # a rotated basis of the plane x, y in R^3
+        >>> V = np.array([[c, -s], [s, c], [0.0, 0.0]])
+        >>> np.round(_canonical_basis(np.array([1.0, 1.0]), V), 6) + 0.0
+        array([[1., 0.],
+               [0., 1.],
+               [0., 0.]])
+    """
+    out = vecs.copy()
+    start = 0
+    while start < vals.size:
+        stop = start + 1
+        while stop < vals.size and vals[stop] - vals[stop - 1] < _SPECTRAL_TIE:
+            stop += 1
+        if stop - start > 1:
+            V = vecs[:, start:stop]
+            basis: list[np.ndarray] = []
+            for i in range(V.shape[0]):
+                u = V @ V[i]  # column i of the projector V V^T
+                for b in basis:
+                    u -= (b @ u) * b
+                norm = float(np.linalg.norm(u))
+                if norm > 1e-6:
+                    basis.append(u / norm)
+                    if len(basis) == stop - start:
+                        break
+            out[:, start:stop] = np.stack(basis, axis=1)
+        start = stop
+    return out
 
 
 def fiedler_vector(P: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -409,6 +458,16 @@ def betweenness_rule(ctx: DiscoveryContext) -> RuleResult:
     return _argmax_pick(scores, ctx)
 
 
+def _first_max(values: np.ndarray) -> int:
+    """The first position within :data:`_SPECTRAL_TIE` of ``values``' maximum.
+
+    Example:
+        >>> _first_max(np.array([0.2, 1.0 - 1e-13, 1.0, 0.5]))
+        1
+    """
+    return int(np.argmax(values >= np.max(values) - _SPECTRAL_TIE))
+
+
 def _spectral_scores(vecs: np.ndarray, comp: np.ndarray, n: int, col: int) -> np.ndarray:
     scores = np.full(n, np.nan)
     if vecs.shape[1] > col:
@@ -429,7 +488,7 @@ def eigenoptions_rule(ctx: DiscoveryContext) -> RuleResult:
     _, vecs, comp = laplacian_eigenvectors(P, want)
     ranked: list[int] = []
     for j in range(vecs.shape[1]):
-        ranked += [int(comp[np.argmax(vecs[:, j])]), int(comp[np.argmin(vecs[:, j])])]
+        ranked += [int(comp[_first_max(vecs[:, j])]), int(comp[_first_max(-vecs[:, j])])]
     return _pick_ranked(ranked, ctx, _spectral_scores(vecs, comp, n, 0))
 
 
@@ -447,9 +506,9 @@ def covering_rule(ctx: DiscoveryContext) -> RuleResult:
     scores[comp] = f
     if f.size == 0:
         return RuleResult(SubgoalChoice(None, 0.0, "no-candidates"), scores)
-    hi, lo = int(np.argmax(f)), int(np.argmin(f))
-    ends = [hi, lo] if abs(f[hi]) >= abs(f[lo]) else [lo, hi]
-    rest = np.lexsort((comp, -np.abs(f)))
+    hi, lo = _first_max(f), _first_max(-f)
+    ends = [hi, lo] if abs(f[hi]) >= abs(f[lo]) - _SPECTRAL_TIE else [lo, hi]
+    rest = np.lexsort((comp, -np.round(np.abs(f) / _SPECTRAL_TIE)))
     ranked = [int(comp[i]) for i in ends] + [int(comp[i]) for i in rest]
     return _pick_ranked(ranked, ctx, scores)
 

@@ -3,7 +3,8 @@
 :func:`option_models` / :func:`decision_model` / :func:`diffusion_time`: exact multi-step
 models of tabular options from a known transition tensor ``P[s, a, s']``, and the diffusion
 time of Machado, Bellemare & Bowling (2017) under the uniform random policy over the
-available primitives and options; :func:`mean_first_passage_times` of a (semi-)Markov chain.
+available primitives and options; :func:`mean_first_passage_times` of a (semi-)Markov chain,
+on :func:`exact_solve` (the same bits on every CPU).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ __all__ = [
     "decision_model",
     "diffusion_time",
     "diffusion_times",
+    "exact_solve",
     "mean_first_passage_times",
     "option_models",
 ]
@@ -75,6 +77,40 @@ def decision_model(
     return DecisionModel(M / k[:, None], d / k, k)
 
 
+def exact_solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``X`` with ``A X = B``: Gaussian elimination with partial pivoting, the same bits anywhere.
+
+    LAPACK's answer (``np.linalg.solve`` / ``inv``) depends in its last digits on the kernel
+    OpenBLAS selects for the CPU and on its threads, and an ill-conditioned chain (an option
+    that almost never lets go) magnifies them to the 10th digit, so a results file would differ
+    between machines. Here every step is one elementwise IEEE operation on whole rows (no dot
+    products, no fused multiply-add): the same input gives the same output on every machine.
+    ``O(n^2 (n + k))`` for ``B`` of shape ``(n, k)``.
+
+    Raises:
+        numpy.linalg.LinAlgError: ``A`` is singular (a pivot is exactly 0).
+
+    Example:
+        >>> import numpy as np
+        >>> exact_solve(np.array([[0.0, 2.0], [4.0, 1.0]]), np.array([[2.0], [9.0]])).tolist()
+        [[2.0], [1.0]]
+    """
+    n = A.shape[0]
+    T = np.hstack([np.asarray(A, dtype=np.float64), np.asarray(B, dtype=np.float64)])
+    for k in range(n):
+        p = k + int(np.argmax(np.abs(T[k:, k])))
+        if T[p, k] == 0.0:
+            raise np.linalg.LinAlgError("singular matrix")
+        if p != k:
+            T[[k, p]] = T[[p, k]]
+        T[k + 1 :, k:] -= (T[k + 1 :, k] / T[k, k])[:, None] * T[k, k:]
+    X = T[:, n:]
+    for k in range(n - 1, -1, -1):
+        X[k] /= T[k, k]
+        X[:k] -= T[:k, k, None] * X[k]
+    return X
+
+
 def mean_first_passage_times(M: np.ndarray, d: np.ndarray | None = None) -> np.ndarray:
     """Expected time to first reach each state of an irreducible (semi-)Markov chain.
 
@@ -107,16 +143,23 @@ def mean_first_passage_times(M: np.ndarray, d: np.ndarray | None = None) -> np.n
     dd = np.ones(n) if d is None else np.asarray(d, dtype=np.float64).ravel()
     if dd.shape != (n,):
         raise ValueError(f"d must have shape ({n},), got {dd.shape}")
-    # stationary distribution: solve pi (I - M) = 0, sum(pi) = 1
-    A = np.vstack([(np.eye(n) - M).T, np.ones((1, n))])
-    b = np.zeros(n + 1)
+    # stationary distribution: pi (I - M) = 0 with its last equation replaced by sum(pi) = 1
+    # (redundant in an irreducible chain); then the full system is checked
+    A = (np.eye(n) - M).T
+    A_pi = A.copy()
+    A_pi[-1] = 1.0
+    b = np.zeros((n, 1))
     b[-1] = 1.0
-    pi, *_ = np.linalg.lstsq(A, b, rcond=None)
-    if not np.allclose(A @ pi, b, atol=1e-8) or pi.min() <= 1e-300:
-        raise ValueError("M is not irreducible: some state cannot be reached from another")
-    Z = np.linalg.inv(np.eye(n) - M + np.outer(np.ones(n), pi))
-    zd = Z @ dd
-    c = float(pi @ dd)
+    irreducible = "M is not irreducible: some state cannot be reached from another"
+    try:
+        pi = exact_solve(A_pi, b)[:, 0]
+    except np.linalg.LinAlgError:
+        raise ValueError(irreducible) from None
+    if not np.allclose((A * pi).sum(axis=1), 0.0, atol=1e-8) or pi.min() <= 1e-300:
+        raise ValueError(irreducible)
+    Z = exact_solve(np.eye(n) - M + pi[None, :], np.eye(n))
+    zd = (Z * dd).sum(axis=1)
+    c = float((pi * dd).sum())
     m = zd[:, None] - zd[None, :] + (np.diag(Z)[None, :] - Z) * (c / pi)[None, :]
     m[np.diag_indices(n)] = c / pi
     return m
