@@ -164,7 +164,7 @@ EXPECTED: dict[str, dict[str, str]] = {
         "options/random_dev1.zip": "32c30ce6c9c643339f49cb8ee9f52c11438d81681ca3b2519806ea24c99484c6",
         "options/smile_dev0.zip": "9217e140fd222434958d94242f02b66c911aef948f3ed6824de5114af099682f",
         "options/smile_dev1.zip": "f51f59de1377521ba3c7d781af847e7fb48305f933cd11f6434642b18a937264",
-        "results.json": "1bab276e1b9387cfdca13385c58a6dadbfde4ed4f611a66409f6ceb676b40472",
+        "results.json": "45f62a08544dcb2aa8399d06e7c6b7c92570393b507d4394c0ef7e6f4bf6d8ea",
         "table.md": "b80489b7e349925844b2e28590d851f6e37ef8ea23d7ef530caf19052e7775ad",
     },
     "four_room_paper_literal": {
@@ -172,7 +172,7 @@ EXPECTED: dict[str, dict[str, str]] = {
         "options/random_dev1.zip": "bac9e5410f95a34ff35d57a260eca2353d9e84964300615bcf3ca300a21b08bc",
         "options/smile_dev0.zip": "4729e2600546e6ab5cdcd50ebba7e28bd376d19224158ad41b52a029986e87e1",
         "options/smile_dev1.zip": "6fd5d085df9df10aa9c133d6ca493341b83d82d5c409f150aeb82a0e463c69f1",
-        "results.json": "662e01828abbe378088e8fca71cdc568cc017d8c5ccafb18bfbc6c87e19b21ed",
+        "results.json": "8a4d6ec9ab0f69c914728b6c2e7cb0f9fc29ff60df84925e557c86d6cb1ddfa9",
         "table.md": "69481955aa85205c7668e9f987e4078a8b8f7be6559a5316cc7a1ca54298fb40",
     },
     "four_room_python": {
@@ -180,7 +180,7 @@ EXPECTED: dict[str, dict[str, str]] = {
         "options/random_dev1.zip": "8eb9dfe0b94b4c47f5b09aeb68ba2aa457117da10a10e6cdc699840bf997046b",
         "options/smile_dev0.zip": "a5a1f57457b7da4792270fbb98743c3315269d2da596b5a18e5184a3d98b4038",
         "options/smile_dev1.zip": "e41e9c795dca4b652605bd7889e3818a045bb20ab0bc90a863043a81cd823206",
-        "results.json": "2cd06d7f9b5475c739ba3f672217470b74644b4f31b7cfaa5445379ef8ef6e6b",
+        "results.json": "0c03b768d8823ea3eeb72622e7717795e69c63b454f8405b3fe8d297f49a291a",
         "table.md": "c65561be7dc1bea1a3ce2bd8fcc911897039b7170014bd284d8f8745cad61605",
     },
     "four_room_python_side": {
@@ -188,7 +188,7 @@ EXPECTED: dict[str, dict[str, str]] = {
         "options/random_dev1.zip": "c89bb9827b00c6cba3a16a7530c068c768b9a72a953828d38b5434a9a7c85ee4",
         "options/smile_dev0.zip": "ff312ec6c63f0479a4bf49db7b45dc2e49da31c665b8070248eaff1ae74da949",
         "options/smile_dev1.zip": "666b3369c4b59d8076dd2f920cc70dbb927a0ad351dde99cf8c7355f5417b03a",
-        "results.json": "3bd3bfe640a7a4845b5ee353d256dfeae8d6f657055667ae4d3045254604d9c3",
+        "results.json": "0ef858650f4046f5a46de010b0ee842605377adae83be8060fa65255fb773dc2",
         "table.md": "ecd0f8f089ba7d917891e24a11231b792c0b508d13563e736b946852e7e2bc36",
     },
     "compare": {
@@ -196,7 +196,7 @@ EXPECTED: dict[str, dict[str, str]] = {
         "options/10x10_hallways_dev1.zip": "fa495a73a9de004923e6ac5c8eac854500dc980c8d16200da376d5e67e39110f",
         "options/10x10_smile_dev0.zip": "4729e2600546e6ab5cdcd50ebba7e28bd376d19224158ad41b52a029986e87e1",
         "options/10x10_smile_dev1.zip": "6fd5d085df9df10aa9c133d6ca493341b83d82d5c409f150aeb82a0e463c69f1",
-        "results.json": "7f4e97414968fbc02d168030734fdd9ae0b9927d0a481ced3522507878afb78f",
+        "results.json": "65c4911a3670ba7505c01812b35005e20519938dbacef01900066cef9b857da6",
         "table.md": "45be37d6636c70b51f36c2c66691fb70d576aebf19992c70a1ec7354c5ccc01a",
     },
     "sweep": {
@@ -227,7 +227,7 @@ EXPECTED: dict[str, dict[str, str]] = {
         "summary.md": "891a9b1f2193325e7da1dfa7a872c554741707b6bdbf3e3c08c0713e85416184",
     },
 }
-"""Recorded after issue 19 part 3 (see the module docstring)."""
+"""Recorded after issue 19 part 3 and exact_solve (see the module docstring)."""
 
 
 @pytest.mark.parametrize("name", list(CASES))
