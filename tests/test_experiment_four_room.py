@@ -209,6 +209,10 @@ def test_exact_solve_agrees_with_lapack_and_refuses_a_singular_matrix() -> None:
     np.testing.assert_allclose(exact_solve(A, B), np.linalg.solve(A, B), rtol=1e-9, atol=1e-12)
     with pytest.raises(np.linalg.LinAlgError, match="singular"):
         exact_solve(np.array([[1.0, 2.0], [2.0, 4.0]]), np.eye(2))
+    with pytest.raises(ValueError, match=r"B of shape \(n, k\), got A \(2, 2\) and B \(2,\)"):
+        exact_solve(np.eye(2), np.ones(2))
+    with pytest.raises(ValueError, match=r"got A \(2, 3\)"):
+        exact_solve(np.ones((2, 3)), np.ones((2, 1)))
 
 
 def test_diffusion_time_does_not_ask_lapack(monkeypatch) -> None:

@@ -87,7 +87,12 @@ def exact_solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     products, no fused multiply-add): the same input gives the same output on every machine.
     ``O(n^2 (n + k))`` for ``B`` of shape ``(n, k)``.
 
+    Args:
+        A: square matrix of shape ``(n, n)``.
+        B: right-hand sides of shape ``(n, k)``.
+
     Raises:
+        ValueError: the shapes do not fit.
         numpy.linalg.LinAlgError: ``A`` is singular (a pivot is exactly 0).
 
     Example:
@@ -95,8 +100,14 @@ def exact_solve(A: np.ndarray, B: np.ndarray) -> np.ndarray:
         >>> exact_solve(np.array([[0.0, 2.0], [4.0, 1.0]]), np.array([[2.0], [9.0]])).tolist()
         [[2.0], [1.0]]
     """
-    n = A.shape[0]
-    T = np.hstack([np.asarray(A, dtype=np.float64), np.asarray(B, dtype=np.float64)])
+    A, B = np.asarray(A, dtype=np.float64), np.asarray(B, dtype=np.float64)
+    n = A.shape[0] if A.ndim == 2 else -1
+    if A.shape != (n, n) or B.ndim != 2 or B.shape[0] != n:
+        raise ValueError(
+            f"exact_solve needs A of shape (n, n) and B of shape (n, k), got A {A.shape} and "
+            f"B {B.shape}; pass a vector right-hand side as b[:, None]"
+        )
+    T = np.hstack([A, B])
     for k in range(n):
         p = k + int(np.argmax(np.abs(T[k:, k])))
         if T[p, k] == 0.0:
