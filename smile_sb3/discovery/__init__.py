@@ -257,11 +257,7 @@ def laplacian_eigenvectors(P: Any, k: int) -> tuple[np.ndarray, np.ndarray, np.n
         w, v = spla.eigsh(L, k=m + 1 + extra, sigma=-1e-3, which="LM", v0=v0, tol=1e-12)
         order = np.argsort(w)
         w, v = w[order], v[:, order]
-    whole = m  # the first m eigenpairs and the rest of the eigenspace the m-th belongs to
-    while whole + 1 < w.size and w[whole + 1] - w[whole] < _SPECTRAL_TIE:
-        whole += 1
-    vals, vecs = w[1 : m + 1], _canonical_basis(w[1 : whole + 1], v[:, 1 : whole + 1])
-    vecs = vecs[:, :m] * dm[:, None]
+    vals, vecs = w[1 : m + 1], _canonical_basis(w[1:], v[:, 1:], m) * dm[:, None]
     for j in range(vecs.shape[1]):
         col = vecs[:, j] / (np.max(np.abs(vecs[:, j])) or 1.0)
         i = int(np.argmax(np.abs(col) >= 1.0 - _SPECTRAL_TIE))  # the first extreme entry
@@ -269,26 +265,26 @@ def laplacian_eigenvectors(P: Any, k: int) -> tuple[np.ndarray, np.ndarray, np.n
     return np.asarray(vals), vecs, comp
 
 
-def _canonical_basis(vals: np.ndarray, vecs: np.ndarray) -> np.ndarray:
-    """``vecs`` with each eigenspace's basis replaced by one that depends on the space only.
+def _canonical_basis(vals: np.ndarray, vecs: np.ndarray, m: int) -> np.ndarray:
+    """The first ``m`` columns of ``vecs``, each eigenspace in a basis fixed by the space alone.
 
     Within a cluster of eigenvalues closer than :data:`_SPECTRAL_TIE` any orthonormal basis is
     an eigenbasis, and which one LAPACK returns depends on the CPU. The canonical one:
     Gram-Schmidt on the columns of the space's projector ``V V^T``, in state order, skipping
-    those already spanned.
+    those already spanned. The space the ``m``-th column belongs to is taken whole, then cut.
 
     Example:
         >>> import numpy as np
         >>> c, s = np.cos(0.3), np.sin(0.3)   # a rotated basis of the plane x, y in R^3
         >>> V = np.array([[c, -s], [s, c], [0.0, 0.0]])
-        >>> np.round(_canonical_basis(np.array([1.0, 1.0]), V), 6) + 0.0
+        >>> np.round(_canonical_basis(np.array([1.0, 1.0]), V, 2), 6) + 0.0
         array([[1., 0.],
                [0., 1.],
                [0., 0.]])
     """
-    out = vecs.copy()
+    out = vecs[:, :m].copy()
     start = 0
-    while start < vals.size:
+    while start < m:
         stop = start + 1
         while stop < vals.size and vals[stop] - vals[stop - 1] < _SPECTRAL_TIE:
             stop += 1
@@ -304,7 +300,7 @@ def _canonical_basis(vals: np.ndarray, vecs: np.ndarray) -> np.ndarray:
                     basis.append(u / norm)
                     if len(basis) == stop - start:
                         break
-            out[:, start:stop] = np.stack(basis, axis=1)
+            out[:, start : min(stop, m)] = np.stack(basis[: m - start], axis=1)
         start = stop
     return out
 
